@@ -1,0 +1,105 @@
+"""The allocation matrix A — built here and nowhere else (seed Eq 2.25–2.27, 3.2).
+
+``Γ_u = A·(ω∘ω)``: A is 6×n, acting on **squared** rotor speeds (rad²/s²), rows
+``[Fx, Fy, Fz, τx, τy, τz]`` in the FLU body frame, column i the wrench of
+rotor i per unit ω_i²:
+
+    A_i = [ b·z_i ;  q_i·d·z_i + p_i × (b·z_i) ]
+
+with thrust axis z_i, position p_i and spin q_i from :mod:`studio.geometry`.
+Everything that needs A receives this :class:`Allocation`; the minimum-norm
+inverse ``A⁺`` (Moore–Penrose) makes any rotor count work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from studio.design import Design
+from studio.geometry import RotorGeometry, rotor_geometry
+
+Mat = NDArray[np.float64]
+
+WRENCH_AXES: tuple[str, ...] = ("Fx", "Fy", "Fz", "tau_x", "tau_y", "tau_z")
+"""Row names of A, in order."""
+
+RANK_TOL: float = 1e-9
+"""Relative singular-value tolerance for rank decisions."""
+
+
+def _frozen(a: Mat) -> Mat:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Allocation:
+    """A and what follows from it alone."""
+
+    matrix: Mat
+    """(6, n) A: N or N·m per rad²/s²."""
+    pinv: Mat
+    """(n, 6) A⁺: desired wrench (N, N·m) → minimum-norm squared speeds (rad²/s²)."""
+    singular_values: Mat
+    """(min(6, n),) singular values of A."""
+    rank: int
+    """Numerical rank of A."""
+    missing_axes: tuple[str, ...]
+    """Wrench axes (of :data:`WRENCH_AXES`) that A cannot produce independently."""
+
+    @property
+    def fully_actuated(self) -> bool:
+        """True when A has rank 6: any body wrench is producible (ignoring limits)."""
+        return self.rank == 6
+
+    @property
+    def condition_number(self) -> float:
+        """σ_max/σ_min over the non-zero singular values (∞ when rank 0)."""
+        s = self.singular_values
+        nz = s[s > RANK_TOL * s[0]] if s.size and s[0] > 0 else s[:0]
+        return float(nz[0] / nz[-1]) if nz.size else float("inf")
+
+    @property
+    def rotor_count(self) -> int:
+        """n."""
+        return int(self.matrix.shape[1])
+
+
+def allocation_from_geometry(
+    geometry: RotorGeometry, *, thrust_coeff: float, drag_coeff: float
+) -> Allocation:
+    """Build :class:`Allocation` from rotor geometry and coefficients b, d."""
+    z = np.asarray(geometry.axes)
+    forces = thrust_coeff * z
+    torques = drag_coeff * geometry.spin[:, None] * z + np.cross(geometry.positions_m, forces)
+    a = np.concatenate([forces, torques], axis=1).T.copy()
+    u, s, vt = np.linalg.svd(a)
+    tol = RANK_TOL * (s[0] if s.size else 0.0)
+    rank = int(np.sum(s > tol))
+    pinv = np.linalg.pinv(a, rcond=RANK_TOL)
+    # An axis e_k is independently producible iff it lies in range(A).
+    proj = u[:, :rank] @ u[:, :rank].T
+    missing = tuple(
+        name for k, name in enumerate(WRENCH_AXES) if np.linalg.norm(proj[:, k] - np.eye(6)[:, k]) > 1e-6
+    )
+    return Allocation(
+        matrix=_frozen(a),
+        pinv=_frozen(pinv),
+        singular_values=_frozen(s),
+        rank=rank,
+        missing_axes=missing,
+    )
+
+
+@lru_cache(maxsize=256)
+def allocation(design: Design) -> Allocation:
+    """The allocation of ``design`` (pure, cached by design)."""
+    return allocation_from_geometry(
+        rotor_geometry(design),
+        thrust_coeff=design.rotor.thrust_coeff,
+        drag_coeff=design.rotor.drag_coeff,
+    )

@@ -1,0 +1,1 @@
+"""Command-line interface: thin wrappers over the library (``studio --help``)."""
