@@ -77,15 +77,14 @@ def allocation_from_geometry(
     forces = thrust_coeff * z
     torques = drag_coeff * geometry.spin[:, None] * z + np.cross(geometry.positions_m, forces)
     a = np.concatenate([forces, torques], axis=1).T.copy()
-    u, s, vt = np.linalg.svd(a)
+    u, s, _ = np.linalg.svd(a)
     tol = RANK_TOL * (s[0] if s.size else 0.0)
     rank = int(np.sum(s > tol))
     pinv = np.linalg.pinv(a, rcond=RANK_TOL)
     # An axis e_k is independently producible iff it lies in range(A).
     proj = u[:, :rank] @ u[:, :rank].T
-    missing = tuple(
-        name for k, name in enumerate(WRENCH_AXES) if np.linalg.norm(proj[:, k] - np.eye(6)[:, k]) > 1e-6
-    )
+    residual = np.linalg.norm(proj - np.eye(6), axis=0)
+    missing = tuple(name for name, r in zip(WRENCH_AXES, residual, strict=True) if r > 1e-6)
     return Allocation(
         matrix=_frozen(a),
         pinv=_frozen(pinv),

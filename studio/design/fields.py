@@ -123,9 +123,8 @@ def parse_section(cls: type, table: Any, prefix: str, problems: list[Problem]) -
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in table:
         if key not in fields:
-            problems.append(
-                Problem(f"{prefix}.{key}", table[key], f"unknown key; allowed keys: {', '.join(fields)}")
-            )
+            allowed = f"unknown key; allowed keys: {', '.join(fields)}"
+            problems.append(Problem(f"{prefix}.{key}", table[key], allowed))
     values: dict[str, Any] = {}
     before = len(problems)
     for name, f in fields.items():

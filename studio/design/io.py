@@ -65,7 +65,9 @@ def design_from_dict(data: dict[str, Any]) -> Design:
                                 f"this studio reads schema_version = {SCHEMA_VERSION}"))
     name = data.get("name")
     if not isinstance(name, str) or not name.strip() or len(name) > 80:
-        problems.append(Problem("name", name, "required; a non-empty text of at most 80 characters"))
+        problems.append(
+            Problem("name", name, "required; a non-empty text of at most 80 characters")
+        )
     description = data.get("description", "")
     if not isinstance(description, str):
         problems.append(Problem("description", description, "a text"))
@@ -108,7 +110,7 @@ def loads(text: str) -> Design:
 
 def dumps(design: Design) -> str:
     """TOML text of a design."""
-    header = "# Multirotor Design Studio design file (schema_version 1). Units are in the key names.\n"
+    header = "# Multirotor Design Studio design file (schema_version 1). Units are in key names.\n"
     return header + tomli_w.dumps(design_to_dict(design))
 
 
@@ -137,7 +139,8 @@ def load_preset(name: str) -> Design:
     """Load a preset by name (cached: designs are immutable)."""
     path = assets_dir() / "presets" / f"{name}.toml"
     if not path.is_file():
-        raise DesignError([Problem("preset", name, "unknown preset; one of " + ", ".join(preset_names()))])
+        allowed = "unknown preset; one of " + ", ".join(preset_names())
+        raise DesignError([Problem("preset", name, allowed)])
     return loads(path.read_text(encoding="utf-8"))
 
 

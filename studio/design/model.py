@@ -149,7 +149,7 @@ def cross_check(design: Design) -> list[Problem]:
 
 
 def validate(design: Design) -> Design:
-    """Return ``design`` unchanged if valid, else raise :class:`DesignError` listing every problem."""
+    """Return ``design`` if valid, else raise :class:`DesignError` listing every problem."""
     problems: list[Problem] = []
     if not _name_ok(design.name):
         problems.append(Problem("name", design.name, "a non-empty text of at most 80 characters"))
@@ -176,7 +176,8 @@ def with_changes(design: Design, section: str | None = None, **changes: object) 
     if section is None:
         return validate(dataclasses.replace(design, **changes))
     current = getattr(design, section)
-    return validate(dataclasses.replace(design, **{section: dataclasses.replace(current, **changes)}))
+    updated = dataclasses.replace(current, **changes)
+    return validate(dataclasses.replace(design, **{section: updated}))
 
 
 def _freeze(value: object) -> object:
