@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from studio.design.fields import DesignError, Problem, check_section, spec_field
+from studio.design.manipulator import Manipulator
 
 ORIENTATION_CLASSES: tuple[str, ...] = ("J", "K1", "K2", "Q1", "Q2", "Q3", "Q4", "S1", "S2")
 """Rotor-frame classes of the seed's Table 2.1."""
@@ -114,6 +115,8 @@ class Design:
     """One-line description (shown by ``studio presets``)."""
     schema_version: int = SCHEMA_VERSION
     """Design-file schema version."""
+    manipulator: Manipulator | None = None
+    """Arm under the body (``[manipulator]``; an empty table is the seed's arm), or none."""
 
     @property
     def drag_to_thrust_m(self) -> float:
