@@ -1,0 +1,220 @@
+"""Firmware mixing factors derived from A⁺ — the exporters' one FLU→FRD conversion.
+
+ArduPilot and PX4 use the FRD body frame (x forward, y right, z down). Their
+command axes, in terms of the studio's FLU wrench ``[Fx, Fy, Fz, τx, τy, τz]``:
+
+=========  ==================  ==========================================
+command    FRD meaning         FLU wrench direction
+=========  ==================  ==========================================
+roll       +τx (right down)    +τx
+pitch      +τy (nose up)       −τy
+yaw        +τz (nose right)    −τz
+throttle   −Fz (up)            +Fz
+forward    +Fx                 +Fx
+right      +Fy                 −Fy
+=========  ==================  ==========================================
+
+Factors come from the minimum-norm inverse A⁺ of :mod:`studio.allocation`
+(desired wrench → squared speeds ω², rad²/s²): the column of command k is
+``A⁺·w_k`` with ``w_k`` its FLU wrench direction. Firmware factors are thrust
+fractions (ω²/ω_max²) per unit command, normalised so that
+
+* **throttle**: the largest factor is 1, so full throttle drives no motor past 1;
+  one throttle unit is ``throttle_N`` newtons of upward force;
+* **forward / right**: the same newtons per unit as throttle (``throttle_N``), so
+  forward and right are comparable with each other and ``forward = 1`` asks for a
+  horizontal force equal to the vertical one (ArduPilot multiplies forward and right
+  by throttle, mimicking lean angle: the command is the horizontal/vertical ratio);
+* **roll / pitch / yaw**: each axis separately, so its largest |factor| is 0.5 —
+  ArduPilot's own normalisation of its standard frames — one unit is
+  ``roll_Nm`` / ``pitch_Nm`` / ``yaw_Nm`` newton-metres.
+
+Motor outputs of ArduPilot are thrust fractions (``_thrust_rpyt_out`` is linear in
+thrust by construction; MOT_THST_EXPO only maps it to PWM), so ω_i² = out_i·ω_max².
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from studio.allocation import Allocation, allocation
+from studio.conventions import FLU_TO_FRD, GRAVITY_M_S2, spin_name, wrench_flu_to_frd
+from studio.design import Design
+from studio.geometry import RotorGeometry, rotor_geometry
+
+Mat = NDArray[np.float64]
+
+COMMANDS: tuple[str, ...] = ("roll", "pitch", "yaw", "throttle", "forward", "right")
+"""ArduPilot 6DoF command axes, in ``Motors_6DoF:add_motor`` argument order."""
+
+COMMAND_FLU: Mat = np.array(
+    [
+        [0, 0, 0, 1, 0, 0],   # roll: +τx
+        [0, 0, 0, 0, -1, 0],  # pitch: −τy(FLU)
+        [0, 0, 0, 0, 0, -1],  # yaw: −τz(FLU)
+        [0, 0, 1, 0, 0, 0],   # throttle: +Fz(FLU) = up
+        [1, 0, 0, 0, 0, 0],   # forward: +Fx
+        [0, -1, 0, 0, 0, 0],  # right: −Fy(FLU)
+    ],
+    dtype=float,
+)
+"""(6, 6) row k: the FLU wrench direction of command k (FRD axes converted)."""
+COMMAND_FLU.setflags(write=False)
+
+COMMAND_UNITS: dict[str, str] = {
+    "roll": "N·m", "pitch": "N·m", "yaw": "N·m", "throttle": "N", "forward": "N", "right": "N",
+}
+"""Physical unit of one command unit (see :attr:`MixerFactors.scales`)."""
+
+
+def _frozen(a: Mat) -> Mat:
+    a = np.ascontiguousarray(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _snap(a: Mat, rel: float = 1e-9) -> Mat:
+    """Zero the round-off entries (|v| below ``rel`` × the largest |v|) so files stay clean."""
+    a = np.array(a, dtype=float)
+    peak = float(np.max(np.abs(a))) if a.size else 0.0
+    a[np.abs(a) <= rel * peak] = 0.0
+    return a + 0.0  # no negative zeros
+
+
+@dataclass(frozen=True, eq=False)
+class MixerFactors:
+    """Per-motor firmware factors of a design (studio rotor order, motor i = rotor i+1)."""
+
+    pinv_flu: Mat
+    """(n, 6) A⁺ (FLU): wrench [Fx, Fy, Fz (N), τx, τy, τz (N·m)] → ω² (rad²/s² per N or N·m)."""
+    physical: Mat
+    """(n, 6) ω² per unit of each command direction (rad²/s² per N or N·m), :data:`COMMANDS`."""
+    factors: Mat
+    """(n, 6) normalised firmware factors, columns :data:`COMMANDS` (thrust fraction per unit)."""
+    scales: dict[str, float]
+    """Size of one command unit: ``throttle_N``, ``forward_N``, ``right_N``, ``roll_Nm``, ..."""
+    max_speed_rad_s: float
+    """ω_max (rad/s): thrust fraction 1 means ω = ω_max (ω² = ω_max²)."""
+    hover_throttle: float
+    """Throttle (thrust fraction of the throttle factors) that holds the design's weight."""
+    positions_flu_m: Mat
+    """(n, 3) rotor positions, FLU (m)."""
+    positions_frd_m: Mat
+    """(n, 3) rotor positions, FRD (m)."""
+    axes_flu: Mat
+    """(n, 3) unit thrust axes, FLU."""
+    axes_frd: Mat
+    """(n, 3) unit thrust axes, FRD."""
+    spin: tuple[int, ...]
+    """(n,) q_i: −1 CCW seen from above, +1 CW."""
+    rank: int
+    """Rank of A."""
+    missing_axes: tuple[str, ...]
+    """Wrench axes A cannot produce independently (empty when fully actuated)."""
+
+    @property
+    def rotor_count(self) -> int:
+        """n."""
+        return int(self.factors.shape[0])
+
+    @property
+    def fully_actuated(self) -> bool:
+        """True when A has rank 6."""
+        return self.rank == 6
+
+    def column(self, command: str) -> Mat:
+        """(n,) normalised factors of one command."""
+        return self.factors[:, COMMANDS.index(command)]
+
+    @property
+    def yaw_direction(self) -> tuple[int, ...]:
+        """ArduPilot yaw sign per motor: +1 for a CCW propeller, −1 for CW."""
+        return tuple(-int(q) for q in self.spin)
+
+    def spin_names(self) -> tuple[str, ...]:
+        """("ccw" | "cw") per motor."""
+        return tuple(spin_name(int(q)) for q in self.spin)
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-able summary (scales and hover throttle)."""
+        return {"scales": dict(self.scales), "hover_throttle": self.hover_throttle,
+                "max_speed_rad_s": self.max_speed_rad_s}
+
+
+def command_columns(alloc: Allocation) -> Mat:
+    """(n, 6) ω² per unit of each command direction: ``A⁺ · COMMAND_FLU[k]``."""
+    return np.asarray(alloc.pinv) @ COMMAND_FLU.T
+
+
+def command_wrench_frd(alloc: Allocation, squared_speeds: Mat) -> Mat:
+    """(6,) the wrench of ω² as commands: FRD [τx, τy, τz, −Fz, Fx, Fy] (N·m, N)."""
+    flu = np.asarray(alloc.matrix) @ np.asarray(squared_speeds, dtype=float)
+    return COMMAND_FLU @ flu
+
+
+def _normalise(physical: Mat, omega_max_sq: float) -> tuple[Mat, dict[str, float]]:
+    factors = np.zeros_like(physical)
+    scales: dict[str, float] = {}
+    thr = physical[:, 3]
+    top = float(np.max(thr))
+    if top <= 0:
+        raise ValueError("the design cannot produce upward thrust (throttle column of A⁺ ≤ 0)")
+    newton_per_unit = omega_max_sq / top
+    for k, name in enumerate(COMMANDS):
+        col = physical[:, k]
+        if name in ("throttle", "forward", "right"):
+            per_unit = newton_per_unit
+            scales[f"{name}_N"] = per_unit
+        else:
+            peak = float(np.max(np.abs(col)))
+            per_unit = 0.5 * omega_max_sq / peak if peak > 0 else 0.0
+            scales[f"{name}_Nm"] = per_unit
+        factors[:, k] = col * per_unit / omega_max_sq
+    return factors, scales
+
+
+def factors_from(
+    alloc: Allocation, geometry: RotorGeometry, *, max_speed_rad_s: float, weight_n: float
+) -> MixerFactors:
+    """Build :class:`MixerFactors` from an allocation and the matching geometry."""
+    omega_max_sq = float(max_speed_rad_s) ** 2
+    physical = _snap(command_columns(alloc))
+    factors, scales = _normalise(physical, omega_max_sq)
+    pos = _snap(np.asarray(geometry.positions_m), 1e-12)
+    axes = _snap(np.asarray(geometry.axes), 1e-12)
+    return MixerFactors(
+        pinv_flu=_frozen(_snap(np.asarray(alloc.pinv))),
+        physical=_frozen(physical),
+        factors=_frozen(factors),
+        scales=scales,
+        max_speed_rad_s=float(max_speed_rad_s),
+        hover_throttle=float(weight_n / scales["throttle_N"]),
+        positions_flu_m=_frozen(pos),
+        positions_frd_m=_frozen(pos @ FLU_TO_FRD.T + 0.0),
+        axes_flu=_frozen(axes),
+        axes_frd=_frozen(axes @ FLU_TO_FRD.T + 0.0),
+        spin=tuple(int(q) for q in geometry.spin),
+        rank=alloc.rank,
+        missing_axes=tuple(alloc.missing_axes),
+    )
+
+
+@lru_cache(maxsize=128)
+def mixer_factors(design: Design) -> MixerFactors:
+    """The firmware factors of ``design`` (pure, cached by design)."""
+
+    return factors_from(
+        allocation(design), rotor_geometry(design),
+        max_speed_rad_s=design.rotor.max_speed_rad_s,
+        weight_n=design.body.mass_kg * GRAVITY_M_S2,
+    )
+
+
+def allocation_frd(alloc: Allocation) -> Mat:
+    """(6, n) A with rows converted to FRD [Fx, Fy, Fz, τx, τy, τz] (per ω², rad²/s²)."""
+    return wrench_flu_to_frd(np.asarray(alloc.matrix).T).T
