@@ -21,6 +21,7 @@ seed's ε_n,x+ = tan²β/4 is forward; for s_α = −1 the roles of +x and −x 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from functools import lru_cache
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from studio.allocation import WRENCH_AXES, Allocation, allocation
 from studio.analysis.bases import nrotor_basis
-from studio.design import Design, with_changes
+from studio.design import Design, validate
 
 Mat = NDArray[np.float64]
 Scalar = float | Mat
@@ -74,11 +75,22 @@ class Efficiency:
 
 @lru_cache(maxsize=256)
 def comparator_design(design: Design) -> Design:
-    """The parallel comparator: class J, β = 0, span L_j, same n, rotor, body and q1."""
+    """The parallel comparator: class J, β = 0, span L_j, same n, rotor, body and q1.
+
+    Built like :func:`studio.design.with_changes` (replace, then validate); the
+    validation is cached on the comparator itself, so designs differing only in tilt,
+    α or L_i share one comparator (and one cached allocation).
+    """
     a = design.airframe
-    return with_changes(
-        design, "airframe", orientation_class="J", tilt_deg=0.0,
-        cross_span_m=a.comparator_span_m, alpha_deg=None, beta_deg=None, spin=None)
+    raw = dataclasses.replace(design, airframe=dataclasses.replace(
+        a, orientation_class="J", tilt_deg=0.0, cross_span_m=a.comparator_span_m,
+        alpha_deg=None, beta_deg=None, spin=None))
+    return _validated(raw)
+
+
+@lru_cache(maxsize=64)
+def _validated(design: Design) -> Design:
+    return validate(design)
 
 
 def _axis_power(alloc: Allocation, k: int) -> float | None:
