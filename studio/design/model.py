@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from studio.design.control import ControlGains
 from studio.design.fields import DesignError, Problem, check_section, spec_field
 from studio.design.manipulator import Manipulator
 
@@ -117,6 +118,8 @@ class Design:
     """Design-file schema version."""
     manipulator: Manipulator | None = None
     """Arm under the body (``[manipulator]``; an empty table is the seed's arm), or none."""
+    control: ControlGains = dataclasses.field(default_factory=ControlGains)
+    """Flight-controller gains (``[control]``; defaults in assets/ASSUMPTIONS-control.md)."""
 
     @property
     def drag_to_thrust_m(self) -> float:

@@ -1,0 +1,85 @@
+"""The ``[control]`` section: flight-controller gains (seed §5.1, App. C, §6.5.1, §7.2).
+
+The seed never states its gains D11…D22 (SPEC-NOTES erratum 5); the defaults are
+assumptions chosen for the default rotor lag τ = 0.04 s and explained in
+``assets/ASSUMPTIONS-control.md``. Every gain is a scalar applied to all three axes
+(D = d·I).
+
+Backstepping (fully-actuated designs), error x̃ = x_d − x:
+
+- position, Eq 5.7:   a = a_d + (D11 + D12)·ṽ + (1 + D12·D11)·p̃
+- with ``position_integral`` (App. C, Eq C.2.10):
+  a = a_d + (D11+D12+D13)·ṽ + (2 + D12D11 + D13D11 + D13D12)·p̃ + (D11 + D13 + D13D12D11)·∫p̃
+- attitude: the same two laws on the body-frame attitude error e (rotation vector of
+  R⁻¹R_d) and rate error ω̃, with D21, D22 (and D23 when ``attitude_integral``).
+
+Cascaded controller (parallel designs, STABILIZE-style): position PID → tilt-limited
+thrust vector → attitude P → body-rate PI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from studio.design.fields import spec_field
+
+
+def _pos(v: float) -> bool:
+    return v > 0
+
+
+def _nonneg(v: float) -> bool:
+    return v >= 0
+
+
+def _tilt(v: float) -> bool:
+    return 0 < v < 90
+
+
+@dataclass(frozen=True)
+class ControlGains:
+    """Controller gains; all scalars (the same on x, y, z)."""
+
+    position_d1: float = spec_field(2.0, kind="float", allowed="D11 in 1/s, > 0", check=_pos)
+    """D11 (1/s): first backstepping gain of the position loop (Eq 5.7)."""
+    position_d2: float = spec_field(2.0, kind="float", allowed="D12 in 1/s, > 0", check=_pos)
+    """D12 (1/s): second backstepping gain of the position loop (Eq 5.7)."""
+    position_d3: float = spec_field(1.0, kind="float", allowed="D13 in 1/s, > 0", check=_pos)
+    """D13 (1/s): third gain, used when ``position_integral`` (Eq C.2.10)."""
+    position_integral: bool = spec_field(True, kind="bool", allowed="true or false")
+    """Integral action on position (App. C) so unknown constant forces leave no offset."""
+    attitude_d1: float = spec_field(6.0, kind="float", allowed="D21 in 1/s, > 0", check=_pos)
+    """D21 (1/s): first backstepping gain of the attitude loop (Eq 5.7)."""
+    attitude_d2: float = spec_field(6.0, kind="float", allowed="D22 in 1/s, > 0", check=_pos)
+    """D22 (1/s): second backstepping gain of the attitude loop (Eq 5.7)."""
+    attitude_d3: float = spec_field(2.0, kind="float", allowed="D23 in 1/s, > 0", check=_pos)
+    """D23 (1/s): third gain, used when ``attitude_integral`` (Eq C.2.10)."""
+    attitude_integral: bool = spec_field(True, kind="bool", allowed="true or false")
+    """Integral action on attitude (App. C, Eq C.2.10)."""
+    integral_limit: float = spec_field(
+        1.0, kind="float", allowed="a positive bound in m·s (position) and rad·s (attitude)",
+        check=_pos)
+    """Anti-windup: each component of ∫p̃ (m·s) and ∫e (rad·s) is clamped to ±this."""
+    cascade_position_kp: float = spec_field(3.0, kind="float", allowed="kp in 1/s², > 0",
+                                            check=_pos)
+    """Cascaded controller: position error → acceleration (1/s²)."""
+    cascade_position_kd: float = spec_field(3.0, kind="float", allowed="kd in 1/s, > 0",
+                                            check=_pos)
+    """Cascaded controller: velocity error → acceleration (1/s)."""
+    cascade_position_ki: float = spec_field(0.5, kind="float", allowed="ki in 1/s³, >= 0",
+                                            check=_nonneg)
+    """Cascaded controller: ∫ position error → acceleration (1/s³); 0 disables."""
+    cascade_attitude_kp: float = spec_field(6.0, kind="float", allowed="kp in 1/s, > 0",
+                                            check=_pos)
+    """Cascaded controller: attitude error (rad) → body-rate command (rad/s)."""
+    cascade_rate_kp: float = spec_field(15.0, kind="float", allowed="kp in 1/s, > 0",
+                                        check=_pos)
+    """Cascaded controller: rate error (rad/s) → angular acceleration (rad/s²)."""
+    cascade_rate_ki: float = spec_field(5.0, kind="float", allowed="ki in 1/s², >= 0",
+                                        check=_nonneg)
+    """Cascaded controller: ∫ rate error → angular acceleration (1/s²); 0 disables."""
+    cascade_max_tilt_deg: float = spec_field(
+        35.0, kind="float", allowed="an angle in degrees, 0 < tilt < 90", check=_tilt)
+    """Cascaded controller: largest tilt the position loop may command (deg)."""
+    adaptive_gain: float = spec_field(0.1, kind="float", allowed="G > 0", check=_pos)
+    """G of the CoG-offset MRAC law (Eq 7.11), used when the estimator is enabled."""
