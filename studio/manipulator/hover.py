@@ -1,0 +1,132 @@
+"""Static hover with the arm: can the rotors hold the body + arm + payload (seed Fig 5.2)?
+
+The level, still airframe must produce ``Γ_u = −(Γ_g + W_arm)``: the body's
+gravity wrench through its CoG (Eq 2.22) plus the wrench the arm puts on the body
+(its weight through the arm's CoG, a payload at the tool, any tool load). The
+squared rotor speeds are ``ω² = A⁺·Γ_u`` (A from :mod:`studio.allocation`); the
+hover is feasible when every ``0 ≤ ω_i² ≤ ω_max²`` and A actually produces Γ_u
+(``A·A⁺·Γ_u = Γ_u``; an under-actuated airframe cannot hold every wrench).
+
+Margin: ``min_i min(ω_i², ω_max² − ω_i²) / ω_max²``, the distance of the most
+loaded (or least loaded) rotor to its nearest limit as a fraction of ``ω_max²``;
+``0.5`` is the best possible, negative is infeasible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from studio.allocation import Allocation, allocation
+from studio.conventions import GRAVITY_M_S2
+from studio.design import Design
+
+Vec = NDArray[np.float64]
+
+RESIDUAL_TOL: float = 1e-6
+"""Relative tolerance on ``|A·A⁺·Γ − Γ| / max(|Γ|, 1)`` before a wrench counts as unproducible."""
+
+
+def _frozen(a: ArrayLike) -> Vec:
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def gravity_wrench(mass_kg: ArrayLike, cog_m: ArrayLike,
+                   gravity: ArrayLike = (0.0, 0.0, -GRAVITY_M_S2)) -> Vec:
+    """(..., 6) wrench of weight ``m·g`` acting at ``cog_m`` (..., 3), about the body origin."""
+    m = np.asarray(mass_kg, dtype=float)[..., None]
+    c = np.asarray(cog_m, dtype=float)
+    f = m * np.asarray(gravity, dtype=float)
+    return np.concatenate([np.broadcast_to(f, c.shape), np.cross(c, f)], axis=-1)
+
+
+@dataclass(frozen=True)
+class HoverMargins:
+    """Feasibility of many required rotor wrenches at once."""
+
+    squared_speeds: Vec
+    """(N, n) ω² = A⁺·Γ_u per sample (rad²/s²)."""
+    margin: Vec
+    """(N,) min_i min(ω_i², ω_max² − ω_i²)/ω_max² (dimensionless; < 0 infeasible)."""
+    residual: Vec
+    """(N,) |A·ω² − Γ_u| (N, N·m combined): > 0 where A cannot produce the wrench."""
+    feasible: NDArray[np.bool_]
+    """(N,) within the rotor limits and producible."""
+
+
+def hover_margins(alloc: Allocation, max_speed_rad_s: float, required: ArrayLike) -> HoverMargins:
+    """Map required rotor wrenches ``(N, 6)`` (N, N·m) through A⁺ and score them."""
+    gam = np.atleast_2d(np.asarray(required, dtype=float))
+    w2 = gam @ alloc.pinv.T
+    top = max_speed_rad_s**2
+    margin = np.minimum(w2, top - w2).min(axis=1) / top
+    residual = np.linalg.norm(w2 @ alloc.matrix.T - gam, axis=1)
+    ok_rank = residual <= RESIDUAL_TOL * np.maximum(np.linalg.norm(gam, axis=1), 1.0)
+    return HoverMargins(squared_speeds=_frozen(w2), margin=_frozen(margin),
+                        residual=_frozen(residual), feasible=_frozen(ok_rank & (margin >= 0.0)))
+
+
+@dataclass(frozen=True)
+class HoverCheck:
+    """Static level hover of one configuration."""
+
+    required_wrench: Vec
+    """(6,) rotor wrench Γ_u that holds the hover, FLU at the body origin (N, N·m)."""
+    squared_speeds: Vec
+    """(n,) ω² = A⁺·Γ_u (rad²/s²)."""
+    speeds: Vec
+    """(n,) √max(ω², 0) (rad/s)."""
+    margin: float
+    """min_i min(ω_i², ω_max² − ω_i²)/ω_max² (dimensionless; < 0 infeasible)."""
+    residual: float
+    """|A·ω² − Γ_u|: non-zero when the airframe cannot produce Γ_u at all."""
+    feasible: bool
+    """Every rotor within [0, ω_max] and Γ_u produced."""
+    limiting_rotor: int
+    """1-based rotor closest to (or furthest past) a limit."""
+
+
+def hover_check(design: Design, disturbance: ArrayLike = (0.0,) * 6) -> HoverCheck:
+    """Level hover of the body (its own weight, Eq 2.22) under an extra ``disturbance`` wrench.
+
+    ``disturbance`` is what else acts on the body at its origin (N, N·m) — for the
+    arm, :func:`studio.manipulator.newton_euler.static_base_wrench`.
+    """
+    body = design.body
+    required = -(gravity_wrench(body.mass_kg, body.cog_offset_m)
+                 + np.asarray(disturbance, dtype=float))
+    res = hover_margins(allocation(design), design.rotor.max_speed_rad_s, required[None, :])
+    w2 = res.squared_speeds[0]
+    top = design.rotor.max_speed_rad_s**2
+    return HoverCheck(
+        required_wrench=_frozen(required),
+        squared_speeds=_frozen(w2),
+        speeds=_frozen(np.sqrt(np.clip(w2, 0.0, None))),
+        margin=float(res.margin[0]),
+        residual=float(res.residual[0]),
+        feasible=bool(res.feasible[0]),
+        limiting_rotor=int(np.argmin(np.minimum(w2, top - w2))) + 1,
+    )
+
+
+def payload_limit(design: Design, base: ArrayLike, per_kg: ArrayLike) -> float:
+    """Largest payload (kg) keeping hover feasible when Γ_u = base + m·per_kg (linear in m).
+
+    ``base`` (6,) is the required rotor wrench without payload, ``per_kg`` (6,) its
+    change per kg of payload. Returns 0 if infeasible already, ``inf`` if never limited.
+    """
+    alloc = allocation(design)
+    top = design.rotor.max_speed_rad_s**2
+    w0 = alloc.pinv @ np.asarray(base, dtype=float)
+    w1 = alloc.pinv @ np.asarray(per_kg, dtype=float)
+    if np.any(w0 < 0.0) or np.any(w0 > top):
+        return 0.0
+    limits = [float("inf")]
+    with np.errstate(divide="ignore"):
+        limits += [(top - a) / b for a, b in zip(w0, w1, strict=True) if b > 0.0]
+        limits += [-a / b for a, b in zip(w0, w1, strict=True) if b < 0.0]
+    return float(min(limits))
