@@ -36,6 +36,12 @@ LEVEL_GRAVITY: tuple[float, float, float] = (0.0, 0.0, -GRAVITY_M_S2)
 """Gravity in the body frame of a level body (m/s²)."""
 
 
+def _cross(a: Vec, b: Vec) -> Vec:
+    """3-vector cross product (much faster than ``np.cross`` on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _vec3(v: ArrayLike, name: str) -> Vec:
     a = np.asarray(v, dtype=float)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
@@ -156,21 +162,21 @@ def newton_euler(
     vdot_b = body.linear_acceleration - body.gravity
     w = r0.T @ wb
     dw = r0.T @ dwb
-    dv = r0.T @ (vdot_b + np.cross(dwb, p0) + np.cross(wb, np.cross(wb, p0)))
+    dv = r0.T @ (vdot_b + _cross(dwb, p0) + _cross(wb, _cross(wb, p0)))
 
     ws, dws, dvs = np.empty((k, 3)), np.empty((k, 3)), np.empty((k, 3))
     forces, moments = np.empty((k, 3)), np.empty((k, 3))
     for i in range(k):  # outward, Eq B.3.4–B.3.7
         rt = rots[i].T
         z = arm.axes[i]
-        dv = rt @ (np.cross(dw, pos[i]) + np.cross(w, np.cross(w, pos[i])) + dv)
+        dv = rt @ (_cross(dw, pos[i]) + _cross(w, _cross(w, pos[i])) + dv)
         w_rot = rt @ w
         w = w_rot + qdot_row[i] * z
-        dw = rt @ dw + np.cross(w_rot, qdot_row[i] * z) + qddot_row[i] * z
+        dw = rt @ dw + _cross(w_rot, qdot_row[i] * z) + qddot_row[i] * z
         ws[i], dws[i], dvs[i] = w, dw, dv
-        dvc = np.cross(dw, coms[i]) + np.cross(w, np.cross(w, coms[i])) + dv
+        dvc = _cross(dw, coms[i]) + _cross(w, _cross(w, coms[i])) + dv
         forces[i] = masses[i] * dvc
-        moments[i] = inertias[i] @ dw + np.cross(w, inertias[i] @ w)
+        moments[i] = inertias[i] @ dw + _cross(w, inertias[i] @ w)
 
     f_next = -ext[:3]  # force the tool exerts on the environment (Craig's f_{k+1})
     n_next = -ext[3:]
@@ -179,15 +185,15 @@ def newton_euler(
     for i in range(k - 1, -1, -1):  # inward, Eq B.3.8
         f_child = r_next @ f_next
         f = f_child + forces[i]
-        n = moments[i] + r_next @ n_next + np.cross(coms[i], forces[i]) + np.cross(p_next, f_child)
+        n = moments[i] + r_next @ n_next + _cross(coms[i], forces[i]) + _cross(p_next, f_child)
         f_rows[i], n_rows[i] = f, n
         f_next, n_next, r_next, p_next = f, n, rots[i], pos[i]
 
     # f_1, n_1 act on link 1 from the mount; carry them to the body origin and flip sign.
     f0 = rots[0] @ f_rows[0]
-    n0 = rots[0] @ n_rows[0] + np.cross(pos[0], f0)
+    n0 = rots[0] @ n_rows[0] + _cross(pos[0], f0)
     fb = r0 @ f0
-    nb = r0 @ n0 + np.cross(p0, fb)
+    nb = r0 @ n0 + _cross(p0, fb)
     torques = np.array([n_rows[i] @ arm.axes[i] for i in range(k) if arm.joint_of_row[i] >= 0])
     order = [int(arm.joint_of_row[i]) for i in range(k) if arm.joint_of_row[i] >= 0]
     joint_torques = np.zeros(nq)
