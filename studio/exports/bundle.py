@@ -46,6 +46,8 @@ MANIFEST_NAME = "manifest.json"
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "studio.exports.mixer",
+    "studio.exports.ardupilot",
+    "studio.exports.px4",
 )
 """Modules whose import registers the built-in formats (mixer, apm, px4, ...)."""
 
@@ -248,11 +250,11 @@ def build_manifest(
 ) -> dict[str, Any]:
     """The manifest dict of a bundle (JSON-able)."""
     when = (created_utc or datetime.now(UTC)).astimezone(UTC)
-    files = {
-        path: {"sha256": _sha256(content), "bytes": len(content), "format": fmt}
-        for fmt in formats
-        for path, content in sorted(results[fmt].files.items())
-    }
+    files: dict[str, Any] = {}
+    for fmt in formats:
+        for path, content in sorted(results[fmt].files.items()):
+            files.setdefault(path, {"sha256": _sha256(content), "bytes": len(content),
+                                    "format": fmt})
     return {
         "manifest_version": 1,
         "studio_version": __version__,
@@ -278,10 +280,11 @@ def build_bundle(
         if progress is not None:
             progress(name, k, len(names))
         result = export_files(design, name)
-        for path in result.files:
-            if path in seen:
-                raise ExportError(f"formats {seen[path]!r} and {name!r} both write {path!r}")
-            seen[path] = name
+        for path, content in result.files.items():
+            if path in seen and results[seen[path]].files[path] != content:
+                raise ExportError(f"formats {seen[path]!r} and {name!r} both write {path!r}",
+                                  refused=True)
+            seen.setdefault(path, name)
         results[name] = result
     if progress is not None:
         progress("write", len(names), len(names))

@@ -1,0 +1,129 @@
+"""ArduPilot's built-in X-frame motor matrices and the studio→ArduPilot motor map.
+
+Built from ArduPilot's public behaviour (``libraries/AP_Motors/AP_MotorsMatrix.cpp``:
+``setup_quad_matrix``, ``setup_hexa_matrix``, ``setup_octa_matrix``,
+``setup_deca_matrix``, ``add_motor``, ``normalise_rpy_factors``; frame numbers from
+``AP_Motors_Class.h``):
+
+* ``add_motor(angle)`` (angle in degrees, clockwise from forward) gives
+  roll = cos(angle + 90°), pitch = cos(angle), and the yaw factor +1 (CCW
+  propeller) or −1 (CW);
+* ``normalise_rpy_factors`` then scales roll, pitch and yaw each so that the
+  largest |factor| is 0.5 (throttle factors so the largest is 1).
+
+Tables (motor 1 first: angle, yaw direction, testing order) as listed there:
+QUAD X and CW_X, HEXA X and CW_X, OCTA X and CW_X, DECA X (= CW_X). FRAME_CLASS
+1 = QUAD, 2 = HEXA, 3 = OCTA, 14 = DECA; FRAME_TYPE 1 = X, 14 = CW_X.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+CCW = 1
+"""ArduPilot's AP_MOTORS_MATRIX_YAW_FACTOR_CCW."""
+CW = -1
+"""ArduPilot's AP_MOTORS_MATRIX_YAW_FACTOR_CW."""
+
+
+@dataclass(frozen=True)
+class BuiltinFrame:
+    """One standard ArduPilot frame (FRAME_CLASS / FRAME_TYPE)."""
+
+    class_name: str
+    """e.g. ``"HEXA"``."""
+    frame_class: int
+    """FRAME_CLASS value."""
+    type_name: str
+    """e.g. ``"X"``."""
+    frame_type: int
+    """FRAME_TYPE value."""
+    motors: tuple[tuple[float, int, int], ...]
+    """(angle deg clockwise from forward, yaw direction ±1, testing order) of motors 1..n."""
+
+    @property
+    def label(self) -> str:
+        """``"HEXA/X"``."""
+        return f"{self.class_name}/{self.type_name}"
+
+    @property
+    def count(self) -> int:
+        """n."""
+        return len(self.motors)
+
+    def factors(self) -> NDArray[np.float64]:
+        """(n, 3) roll, pitch, yaw of motors 1..n after ``normalise_rpy_factors``."""
+        ang = np.radians([m[0] for m in self.motors])
+        raw = np.stack([np.cos(ang + np.pi / 2), np.cos(ang),
+                        np.array([float(m[1]) for m in self.motors])], axis=1)
+        peak = np.max(np.abs(raw), axis=0)
+        return 0.5 * raw / np.where(peak > 0, peak, 1.0)
+
+
+BUILTIN_FRAMES: tuple[BuiltinFrame, ...] = (
+    BuiltinFrame("QUAD", 1, "X", 1, ((45, CCW, 1), (-135, CCW, 3), (-45, CW, 4), (135, CW, 2))),
+    BuiltinFrame("QUAD", 1, "CW_X", 14, ((45, CCW, 1), (135, CW, 2), (-135, CCW, 3), (-45, CW, 4))),
+    BuiltinFrame("HEXA", 2, "X", 1, ((90, CW, 2), (-90, CCW, 5), (-30, CW, 6), (150, CCW, 3),
+                                     (30, CCW, 1), (-150, CW, 4))),
+    BuiltinFrame("HEXA", 2, "CW_X", 14, ((30, CCW, 1), (90, CW, 2), (150, CCW, 3), (-150, CW, 4),
+                                         (-90, CCW, 5), (-30, CW, 6))),
+    BuiltinFrame("OCTA", 3, "X", 1, ((22.5, CW, 1), (-157.5, CW, 5), (67.5, CCW, 2),
+                                     (157.5, CCW, 4), (-22.5, CCW, 8), (-112.5, CCW, 6),
+                                     (-67.5, CW, 7), (112.5, CW, 3))),
+    BuiltinFrame("OCTA", 3, "CW_X", 14, ((22.5, CCW, 1), (67.5, CW, 2), (112.5, CCW, 3),
+                                         (157.5, CW, 4), (-157.5, CCW, 5), (-112.5, CW, 6),
+                                         (-67.5, CCW, 7), (-22.5, CW, 8))),
+    BuiltinFrame("DECA", 14, "X", 1, ((18, CCW, 1), (54, CW, 2), (90, CCW, 3), (126, CW, 4),
+                                      (162, CCW, 5), (-162, CW, 6), (-126, CCW, 7), (-90, CW, 8),
+                                      (-54, CCW, 9), (-18, CW, 10))),
+)
+"""The standard frames the studio can map a parallel design onto (first match wins)."""
+
+
+def find_frame(frame_class: int, frame_type: int) -> BuiltinFrame | None:
+    """The built-in frame with these FRAME_CLASS / FRAME_TYPE values, if tabulated."""
+    for frame in BUILTIN_FRAMES:
+        if frame.frame_class == frame_class and frame.frame_type == frame_type:
+            return frame
+    return None
+
+
+def _wrap_deg(a: float) -> float:
+    return float((a + 180.0) % 360.0 - 180.0)
+
+
+@dataclass(frozen=True)
+class MotorMap:
+    """A parallel design matched to a standard frame."""
+
+    frame: BuiltinFrame
+    """The matching standard frame."""
+    ardupilot_motor: tuple[int, ...]
+    """ArduPilot motor number (1-based) of studio rotor 1..n."""
+
+
+def match_standard_frame(
+    angles_cw_deg: NDArray[np.float64], yaw_direction: tuple[int, ...]
+) -> MotorMap | None:
+    """Match rotors (angle clockwise from forward, yaw direction) to a built-in frame.
+
+    Returns the first frame of :data:`BUILTIN_FRAMES` whose motors sit at the same
+    angles with the same propeller directions, with the motor map; None if none fits.
+    """
+    n = len(yaw_direction)
+    for frame in BUILTIN_FRAMES:
+        if frame.count != n:
+            continue
+        mapping: list[int] = []
+        for ang, ydir in zip(angles_cw_deg, yaw_direction, strict=True):
+            hits = [k + 1 for k, m in enumerate(frame.motors)
+                    if abs(_wrap_deg(m[0] - float(ang))) < 1e-6 and m[1] == ydir]
+            if len(hits) != 1:
+                break
+            mapping.append(hits[0])
+        if len(mapping) == n and len(set(mapping)) == n:
+            return MotorMap(frame=frame, ardupilot_motor=tuple(mapping))
+    return None
