@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from studio import __version__
 from studio.design import DesignError
 
-COMMANDS: tuple[str, ...] = ("presets", "report")
+COMMANDS: tuple[str, ...] = ("presets", "report", "serve", "export")
 """Sub-command modules under :mod:`studio.cli`, in ``--help`` order."""
 
 
