@@ -76,6 +76,23 @@ class Case:
     """(n,) commands from :data:`STEP_TIME_S` on (None: unchanged)."""
     disturbance_after: Arr | None = None
     """(6,) disturbance from :data:`STEP_TIME_S` on (None: unchanged)."""
+    initial_position: Arr = field(default_factory=lambda: np.zeros(3))
+    """(3,) initial position (m, inertial)."""
+    initial_velocity: Arr = field(default_factory=lambda: np.zeros(3))
+    """(3,) initial velocity (m/s, inertial)."""
+    initial_euler: Arr = field(default_factory=lambda: np.zeros(3))
+    """(3,) initial roll, pitch, yaw (rad, ZYX)."""
+    initial_rates: Arr = field(default_factory=lambda: np.zeros(3))
+    """(3,) initial body rates (rad/s)."""
+
+    def start_values(self) -> dict[str, float]:
+        """The FMU parameters (``init_*``) that set this case's initial state."""
+        names = ("x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r")
+        values = np.concatenate([self.initial_position, self.initial_velocity,
+                                 self.initial_euler, self.initial_rates])
+        out = {f"init_{k}": float(v) for k, v in zip(names, values, strict=True)}
+        out.update({f"init_omega_{i + 1}": float(w) for i, w in enumerate(self.initial_omega)})
+        return out
 
     def inputs_at(self, t: float) -> tuple[Arr, Arr]:
         """(commands, disturbance) applied over the step starting at ``t``."""
@@ -112,7 +129,9 @@ def reference_outputs(design: Design, case: Case, *, duration_s: float = DURATIO
     from studio.dynamics import PlantParams, body_wrench, euler_zyx, initial_state, rk4_step
 
     params = PlantParams.from_design(design)
-    x = initial_state(params, rotor_speeds_rad_s=case.initial_omega)
+    x = initial_state(params, position_m=case.initial_position,
+                      velocity_m_s=case.initial_velocity, euler_rad=case.initial_euler,
+                      rates_rad_s=case.initial_rates, rotor_speeds_rad_s=case.initial_omega)
     substeps = round(COMMUNICATION_STEP_S / INTERNAL_STEP_S)
     count = round(duration_s / COMMUNICATION_STEP_S)
     rows = []
@@ -147,7 +166,7 @@ def simulate_case(fmu_dir: str, model_description: Any, lay: Layout, case: Case,
     from fmpy import simulate_fmu
 
     names = output_names(lay)
-    starts = {f"init_omega_{i + 1}": float(w) for i, w in enumerate(case.initial_omega)}
+    starts = case.start_values()
     starts.update(start_values or {})
     options: dict[str, Any] = {"fmi_type": "CoSimulation"} if mode == "cs" else {
         "fmi_type": "ModelExchange", "solver": "CVode",
