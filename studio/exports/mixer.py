@@ -51,6 +51,11 @@ CSV_COLUMNS: tuple[str, ...] = (
 """Columns of ``mixer.csv`` (pinv_* in rad²/s² per N for F*, per N·m for tau_*)."""
 
 
+def _r(value: float) -> float:
+    """Round to 9 significant digits so the JSON bytes do not depend on BLAS round-off."""
+    return float(f"{float(value):.9g}") + 0.0
+
+
 def _pinv_unit(axis: str) -> str:
     return "rad^2/s^2 per N" if axis.startswith("F") else "rad^2/s^2 per N*m"
 
@@ -97,12 +102,12 @@ def mixer_dict(design: Design) -> dict[str, Any]:
             "motor": i + 1,
             "fw_index": i,
             "spin": f.spin_names()[i],
-            "position_flu_m": [float(v) for v in f.positions_flu_m[i]],
-            "axis_flu": [float(v) for v in f.axes_flu[i]],
-            "position_frd_m": [float(v) for v in f.positions_frd_m[i]],
-            "axis_frd": [float(v) for v in f.axes_frd[i]],
-            "factors": {name: float(f.factors[i, k]) for k, name in enumerate(COMMANDS)},
-            "pinv": {axis: float(f.pinv_flu[i, k]) for k, axis in enumerate(WRENCH_AXES)},
+            "position_flu_m": [_r(v) for v in f.positions_flu_m[i]],
+            "axis_flu": [_r(v) for v in f.axes_flu[i]],
+            "position_frd_m": [_r(v) for v in f.positions_frd_m[i]],
+            "axis_frd": [_r(v) for v in f.axes_frd[i]],
+            "factors": {name: _r(f.factors[i, k]) for k, name in enumerate(COMMANDS)},
+            "pinv": {axis: _r(f.pinv_flu[i, k]) for k, axis in enumerate(WRENCH_AXES)},
         })
     return {
         "design": design.name,
@@ -123,9 +128,9 @@ def mixer_dict(design: Design) -> dict[str, Any]:
             },
         },
         "normalisation": NORMALISATION_TEXT,
-        "scales": dict(f.scales),
-        "max_speed_rad_s": f.max_speed_rad_s,
-        "hover_throttle": f.hover_throttle,
+        "scales": {k: _r(v) for k, v in f.scales.items()},
+        "max_speed_rad_s": _r(f.max_speed_rad_s),
+        "hover_throttle": _r(f.hover_throttle),
         "motors": motors,
     }
 

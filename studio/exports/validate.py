@@ -199,6 +199,8 @@ def check_lua_6dof(text: str, n: int) -> tuple[dict[str, Any], Motor6DoF, tuple[
     if offset is None:
         raise _fail(check, "the script never calls attitude_control:set_offset_roll_pitch")
     _check_types(offset, ["number", "number"], check)
+    if run.update is None:
+        raise _fail(check, "the script must return its update function (return update())")
     hook: dict[str, Any] = {}
     for pos, want in ((None, True), (0, False), (2, True)):
         if pos is None:
@@ -207,15 +209,16 @@ def check_lua_6dof(text: str, n: int) -> tuple[dict[str, Any], Motor6DoF, tuple[
             probe = _run(text, check, chunk_name="frame_6dof.lua", switch_pos=pos)
         else:
             probe.set_state(switch_pos=pos)
-            probe.step()
+            try:
+                probe.step()
+            except LuaScriptError as exc:
+                raise _fail(check, str(exc)) from None
         for name in ("attitude_control:set_forward_enable", "attitude_control:set_lateral_enable"):
             call = _last(probe.calls, name)
             if call is None or call.args != (want,):
                 raise _fail(check, f"switch position {pos}: {name} must end {want}, found "
                                    f"{None if call is None else call.args}")
         hook["no switch" if pos is None else f"switch {pos}"] = "6DoF" if want else "4DoF"
-    if run.update is None:
-        raise _fail(check, "the script must return its update function (return update())")
     by_motor = sorted(adds, key=lambda c: int(c.args[0]))
     factors = np.array([[float(v) for v in c.args[1:7]] for c in by_motor])
     motors = Motor6DoF.from_matrix(factors, [bool(c.args[7]) for c in by_motor])

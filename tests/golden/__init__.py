@@ -1,0 +1,1 @@
+"""Golden export files (regenerate with ``python tests/golden/regen.py``)."""
