@@ -44,6 +44,12 @@ def gravity_wrench(mass_kg: ArrayLike, cog_m: ArrayLike,
     return np.concatenate([np.broadcast_to(f, c.shape), np.cross(c, f)], axis=-1)
 
 
+def _frozen_bool(a: ArrayLike) -> NDArray[np.bool_]:
+    out = np.array(a, dtype=bool)
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True)
 class HoverMargins:
     """Feasibility of many required rotor wrenches at once."""
@@ -66,8 +72,9 @@ def hover_margins(alloc: Allocation, max_speed_rad_s: float, required: ArrayLike
     margin = np.minimum(w2, top - w2).min(axis=1) / top
     residual = np.linalg.norm(w2 @ alloc.matrix.T - gam, axis=1)
     ok_rank = residual <= RESIDUAL_TOL * np.maximum(np.linalg.norm(gam, axis=1), 1.0)
+    feasible = _frozen_bool(ok_rank & (margin >= 0.0))
     return HoverMargins(squared_speeds=_frozen(w2), margin=_frozen(margin),
-                        residual=_frozen(residual), feasible=_frozen(ok_rank & (margin >= 0.0)))
+                        residual=_frozen(residual), feasible=feasible)
 
 
 @dataclass(frozen=True)

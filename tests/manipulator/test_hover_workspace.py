@@ -38,6 +38,7 @@ def test_feasibility_flips_at_the_predicted_payload() -> None:
     assert limit == pytest.approx(5.133, abs=1e-3)
     below = workspace(PROTO, joint_positions=HANGING, payload_kg=limit - 1e-6)
     above = workspace(PROTO, joint_positions=HANGING, payload_kg=limit + 1e-6)
+    assert below.feasible.dtype == bool
     assert below.feasible[0] and not above.feasible[0]
     assert below.margin[0] == pytest.approx(0.0, abs=1e-6)
     hanging = with_changes(PROTO, "manipulator", joint_positions_deg=[0.0, 90.0, 0.0, 0.0])
