@@ -113,7 +113,7 @@ class MixOutput:
     horizontal_ratio: float
     """Common scale applied to forward/lateral (1 = not limited)."""
     limits: dict[str, bool] = field(default_factory=dict)
-    """Limit flags: throttle_lower, throttle_upper, roll_pitch_yaw, horizontal."""
+    """Flags: throttle_lower/upper, roll_pitch_yaw, horizontal, negative_thrust_clamped."""
 
     @property
     def limited(self) -> bool:
@@ -153,7 +153,7 @@ def output_armed_stabilizing(
     forward = cmd.forward * throttle
     lateral = cmd.lateral * throttle
     limits = {"throttle_lower": False, "throttle_upper": False, "roll_pitch_yaw": False,
-              "horizontal": False}
+              "horizontal": False, "negative_thrust_clamped": False}
     if throttle <= 0.0:
         throttle = 0.0
         limits["throttle_lower"] = True
@@ -191,6 +191,7 @@ def output_armed_stabilizing(
             out[i] = 0.0
 
     fraction = np.where(motors.reversible, out, np.clip(out, 0.0, 1.0))
+    limits["negative_thrust_clamped"] = bool(np.any(fraction != out))
     return MixOutput(thrust_out=out, thrust_fraction=fraction, rpy_ratio=float(rpy_ratio),
                      horizontal_ratio=float(horz_ratio), limits=limits)
 

@@ -289,9 +289,13 @@ def check_mixing_round_trip(
         while True:
             value = hover.throttle + delta if name == "throttle" else delta
             out = output_armed_stabilizing(motors, replace(hover, **{fields[k]: value}))
-            if not out.limited or delta < 1e-3:
+            if not out.limited or delta < 1e-6:
                 break
             delta /= 2
+        if out.limited:
+            raise _fail(check, f"even a {delta:.1e} {name} command saturates a motor at hover "
+                               f"({', '.join(k for k, v in out.limits.items() if v)})",
+                        command=name)
         effective = delta * (hover.throttle if name in ("forward", "right") else 1.0)
         w = command_wrench_frd(alloc, squared_speeds(out, f.max_speed_rad_s))
         units = (w - w0) / effective / scales
