@@ -207,12 +207,11 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
     n_steps = round(duration_s / dt_s)
     t = np.arange(n_steps + 1) * dt_s
     ref_obj = (hold_reference(t) if reference is None else reference(t))
-    ref = np.ascontiguousarray(ref_obj.as_array(), dtype=float)
+    ref = np.array(ref_obj.as_array(), dtype=float)  # writable copies: one numba signature
     if ref.shape != (n_steps + 1, ROW_SIZE):
         raise ValueError(f"reference must give ({n_steps + 1}, {ROW_SIZE}) rows, got {ref.shape}")
     dist = (np.zeros((n_steps + 1, 6)) if disturbance is None
-            else np.ascontiguousarray(np.broadcast_to(disturbance(t), (n_steps + 1, 6)),
-                                      dtype=float))
+            else np.array(np.broadcast_to(disturbance(t), (n_steps + 1, 6)), dtype=float))
     if x0 is None:
         try:
             h = hover_speeds(design, cog_offset_m=plant.cog_offset_m)
@@ -234,6 +233,8 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
     stats = np.concatenate([[0.0], x[dk.N_BODY:], x[dk.N_BODY:]])
     kg = controller.gain_vector()
     body0 = x[: dk.N_BODY].copy()
+    pinv = np.array(controller.pinv, dtype=float)
+    cog_model = np.array(controller.cog_model_m, dtype=float)
     status, k_done = STATUS_OK, 0
     start = time.perf_counter()
     k = 0
@@ -241,7 +242,7 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
         k1 = min(k + chunk_steps, n_steps + 1)
         status, k_done = _loop(
             x, cs, k, k1, n_steps, ref, dist, controller.disturbance_known, controller.mode_id,
-            dt_s, kg, controller.pinv, controller.cog_model_m, fixed_base, body0, record_every,
+            dt_s, kg, pinv, cog_model, fixed_base, body0, record_every,
             rec_x, rec_w, rec_wc, rec_sat, rec_cog, stats, *plant.kernel_args)
         if progress is not None:
             progress(min(k_done, n_steps) / n_steps)

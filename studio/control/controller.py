@@ -42,10 +42,11 @@ MODES: dict[str, int] = {
 
 GAIN_LAYOUT: tuple[str, ...] = (
     "position_d1", "position_d2", "position_d3", "position_integral",
-    "attitude_d1", "attitude_d2", "attitude_d3", "attitude_integral", "integral_limit",
+    "attitude_d1", "attitude_d2", "attitude_d3", "attitude_integral",
+    "position_integral_limit_m_s2",
     "cascade_position_kp", "cascade_position_kd", "cascade_position_ki",
     "cascade_attitude_kp", "cascade_rate_kp", "cascade_rate_ki", "cascade_max_tilt_rad",
-    "adaptive_gain", "adaptive",
+    "adaptive_gain", "adaptive", "attitude_integral_limit_rad_s2",
 )
 """Entries of the kernel's gain vector ``kg``, in order (booleans as 0.0/1.0)."""
 
@@ -132,6 +133,9 @@ class Controller:
         self.dt = float(dt)
         self.state = config.initial_state()
         self._kg = config.gain_vector()
+        # writable copies so every call matches the loop's compiled signature
+        self._pinv = np.array(config.pinv, dtype=float)
+        self._cog = np.array(config.cog_model_m, dtype=float)
 
     def step(self, x: Vec, ref_row: Vec, known_disturbance: Vec | None = None
              ) -> tuple[Vec, Vec, bool]:
@@ -139,10 +143,10 @@ class Controller:
         n = self.plant.rotor_count
         omega = np.empty(n)
         wrench = np.empty(6)
-        known = np.zeros(6) if known_disturbance is None else np.asarray(
+        known = np.zeros(6) if known_disturbance is None else np.array(
             known_disturbance, dtype=float)
-        sat = kernel.control_step(self.config.mode_id, np.ascontiguousarray(x, dtype=float),
-                                  np.ascontiguousarray(ref_row, dtype=float), known, self.state,
-                                  self.dt, self._kg, self.config.pinv, self.config.cog_model_m,
+        sat = kernel.control_step(self.config.mode_id, np.array(x, dtype=float),
+                                  np.array(ref_row, dtype=float), known, self.state,
+                                  self.dt, self._kg, self._pinv, self._cog,
                                   omega, wrench, *self.plant.kernel_args)
         return omega, wrench, bool(sat)

@@ -9,7 +9,9 @@ One call computes the rotor speed commands for one control period. Arrays:
 
       [0:3] ∫p̃ (m·s)   [3:6] ∫e attitude (rad·s)   [6:9] ∫ rate error (rad)   [9:12] P̂_C (m)
 
-- ``kg`` gains, see :data:`studio.control.controller.GAIN_LAYOUT`.
+- ``kg`` gains, see :data:`studio.control.controller.GAIN_LAYOUT`. Integrators are
+  clamped so that their share of the commanded (angular) acceleration stays within the
+  design's ``*_integral_limit_*`` (anti-windup).
 - outputs: ``omega_cmd`` (n,) rad/s and ``wrench_cmd`` (6,) body wrench asked of the mixer;
   returns True when the mixer clipped a squared speed to [0, ω_max²] (saturation flag).
 """
@@ -168,7 +170,8 @@ def control_step(mode: int, x: np.ndarray, ref: np.ndarray, known: np.ndarray, c
     qw, qx, qy, qz = qw / qn, qx / qn, qy / qn, qz / qn
     r = np.empty((3, 3))
     quat_to_matrix(qw, qx, qy, qz, r)
-    lim = kg[8]
+    lim_p = kg[8]
+    lim_a = kg[18]
     adaptive = kg[17] > 0.5
     cogh = np.empty(3)
     for k in range(3):
@@ -187,7 +190,8 @@ def control_step(mode: int, x: np.ndarray, ref: np.ndarray, known: np.ndarray, c
     elif mode == MODE_STABILIZE:
         kp, kd, ki = kg[9], kg[10], kg[11]
         for k in range(3):
-            cs[k] = _clamp(cs[k] + ptil[k] * dt, lim)
+            if ki > 0.0:
+                cs[k] = _clamp(cs[k] + ptil[k] * dt, lim_p / ki)
             f[k] = mass * (ref[6 + k] + kp * ptil[k] + kd * vtil[k] + ki * cs[k]) - known[k]
     else:
         d1, d2, d3 = kg[0], kg[1], kg[2]
@@ -197,7 +201,7 @@ def control_step(mode: int, x: np.ndarray, ref: np.ndarray, known: np.ndarray, c
             c2, c1, c0 = d1 + d2, 1.0 + d2 * d1, 0.0
         for k in range(3):
             if c0 != 0.0:
-                cs[k] = _clamp(cs[k] + ptil[k] * dt, lim)
+                cs[k] = _clamp(cs[k] + ptil[k] * dt, lim_p / c0)
             f[k] = mass * (ref[6 + k] + c2 * vtil[k] + c1 * ptil[k] + c0 * cs[k]) - known[k]
     f[2] += mg
     # ---- desired attitude
@@ -246,7 +250,8 @@ def control_step(mode: int, x: np.ndarray, ref: np.ndarray, known: np.ndarray, c
         for k in range(3):
             ff = r[2, k] * wdz
             err = kpa * e[k] + ff - x[10 + k]
-            cs[6 + k] = _clamp(cs[6 + k] + err * dt, lim)
+            if kir > 0.0:
+                cs[6 + k] = _clamp(cs[6 + k] + err * dt, lim_a / kir)
             alpha[k] = kpr * err + kir * cs[6 + k]
     else:
         # desired rates/accelerations in the current body frame
@@ -268,7 +273,7 @@ def control_step(mode: int, x: np.ndarray, ref: np.ndarray, known: np.ndarray, c
         for k in range(3):
             wt[k] = wb[k] - x[10 + k]
             if integral:
-                cs[3 + k] = _clamp(cs[3 + k] + e[k] * dt, lim)
+                cs[3 + k] = _clamp(cs[3 + k] + e[k] * dt, lim_a / c0)
             alpha[k] = ab[k] + c2 * wt[k] + c1 * e[k] + c0 * cs[3 + k]
         if adaptive:
             # Eq 7.11: k̇ = G·W₁ᵀ(ω̃ + D21·e), W₁ = S(Rᵀ F_g)  ⇒  k̇ = G·(s × Rᵀ F_g)

@@ -44,7 +44,7 @@ class ControlGains:
     """D11 (1/s): first backstepping gain of the position loop (Eq 5.7)."""
     position_d2: float = spec_field(2.0, kind="float", allowed="D12 in 1/s, > 0", check=_pos)
     """D12 (1/s): second backstepping gain of the position loop (Eq 5.7)."""
-    position_d3: float = spec_field(1.0, kind="float", allowed="D13 in 1/s, > 0", check=_pos)
+    position_d3: float = spec_field(2.0, kind="float", allowed="D13 in 1/s, > 0", check=_pos)
     """D13 (1/s): third gain, used when ``position_integral`` (Eq C.2.10)."""
     position_integral: bool = spec_field(True, kind="bool", allowed="true or false")
     """Integral action on position (App. C) so unknown constant forces leave no offset."""
@@ -52,21 +52,25 @@ class ControlGains:
     """D21 (1/s): first backstepping gain of the attitude loop (Eq 5.7)."""
     attitude_d2: float = spec_field(6.0, kind="float", allowed="D22 in 1/s, > 0", check=_pos)
     """D22 (1/s): second backstepping gain of the attitude loop (Eq 5.7)."""
-    attitude_d3: float = spec_field(2.0, kind="float", allowed="D23 in 1/s, > 0", check=_pos)
+    attitude_d3: float = spec_field(6.0, kind="float", allowed="D23 in 1/s, > 0", check=_pos)
     """D23 (1/s): third gain, used when ``attitude_integral`` (Eq C.2.10)."""
     attitude_integral: bool = spec_field(True, kind="bool", allowed="true or false")
     """Integral action on attitude (App. C, Eq C.2.10)."""
-    integral_limit: float = spec_field(
-        1.0, kind="float", allowed="a positive bound in m·s (position) and rad·s (attitude)",
-        check=_pos)
-    """Anti-windup: each component of ∫p̃ (m·s) and ∫e (rad·s) is clamped to ±this."""
-    cascade_position_kp: float = spec_field(3.0, kind="float", allowed="kp in 1/s², > 0",
+    position_integral_limit_m_s2: float = spec_field(
+        4.0, kind="float", allowed="an acceleration in m/s², > 0", check=_pos)
+    """Anti-windup: the position integral's share of the commanded acceleration is clamped
+    to ±this per axis (m/s²), in both the backstepping and the cascaded controller."""
+    attitude_integral_limit_rad_s2: float = spec_field(
+        30.0, kind="float", allowed="an angular acceleration in rad/s², > 0", check=_pos)
+    """Anti-windup: the attitude (or body-rate) integral's share of the commanded angular
+    acceleration is clamped to ±this per axis (rad/s²)."""
+    cascade_position_kp: float = spec_field(12.0, kind="float", allowed="kp in 1/s², > 0",
                                             check=_pos)
     """Cascaded controller: position error → acceleration (1/s²)."""
-    cascade_position_kd: float = spec_field(3.0, kind="float", allowed="kd in 1/s, > 0",
+    cascade_position_kd: float = spec_field(6.0, kind="float", allowed="kd in 1/s, > 0",
                                             check=_pos)
     """Cascaded controller: velocity error → acceleration (1/s)."""
-    cascade_position_ki: float = spec_field(0.5, kind="float", allowed="ki in 1/s³, >= 0",
+    cascade_position_ki: float = spec_field(8.0, kind="float", allowed="ki in 1/s³, >= 0",
                                             check=_nonneg)
     """Cascaded controller: ∫ position error → acceleration (1/s³); 0 disables."""
     cascade_attitude_kp: float = spec_field(6.0, kind="float", allowed="kp in 1/s, > 0",
@@ -81,5 +85,8 @@ class ControlGains:
     cascade_max_tilt_deg: float = spec_field(
         35.0, kind="float", allowed="an angle in degrees, 0 < tilt < 90", check=_tilt)
     """Cascaded controller: largest tilt the position loop may command (deg)."""
-    adaptive_gain: float = spec_field(0.1, kind="float", allowed="G > 0", check=_pos)
-    """G of the CoG-offset MRAC law (Eq 7.11), used when the estimator is enabled."""
+    adaptive_gain: float = spec_field(0.005, kind="float", allowed="G > 0", check=_pos)
+    """G of the CoG-offset MRAC law (Eq 7.11), used when the estimator is enabled.
+
+    The seed's G = 0.1 destabilises the loop with τ = 0.04 s and J = 0.075 kg·m² (its
+    effective rate G·(m g)²/J is ~1300 s⁻²); see assets/ASSUMPTIONS-control.md."""
