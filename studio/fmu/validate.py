@@ -150,7 +150,9 @@ def output_names(lay: Layout) -> list[str]:
     return lay.names("STATE") + lay.names("EULER") + lay.names("WRENCH")
 
 
-def _input_table(lay: Layout, case: Case, duration_s: float) -> np.ndarray:
+def input_table(lay: Layout, case: Case, duration_s: float) -> np.ndarray:
+    """fmpy input signal (structured array: time + every input) of ``case``; the step is a
+    repeated time at :data:`STEP_TIME_S` (fmpy applies the value after it from then on)."""
     names = lay.names("CMD") + lay.names("DIST")
     dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
     before = np.concatenate(case.inputs_at(0.0))
@@ -174,7 +176,7 @@ def simulate_case(fmu_dir: str, model_description: Any, lay: Layout, case: Case,
     result = simulate_fmu(fmu_dir, validate=False, model_description=model_description,
                           start_time=0.0, stop_time=duration_s,
                           output_interval=COMMUNICATION_STEP_S, start_values=starts,
-                          input=_input_table(lay, case, duration_s), output=names, **options)
+                          input=input_table(lay, case, duration_s), output=names, **options)
     times = np.arange(round(duration_s / COMMUNICATION_STEP_S) + 1) * COMMUNICATION_STEP_S
     t = np.asarray(result["time"], dtype=float)
     if mode == "cs":

@@ -26,6 +26,12 @@ typedef struct {
     int mode;
 } Snapshot;
 
+/* dirty bits: which calculated groups are out of date */
+#define DIRTY_EULER 1
+#define DIRTY_WRENCH 2
+#define DIRTY_DER 4
+#define DIRTY_ALL 7
+
 typedef struct {
     Snapshot s;
     fmi2Type type;
@@ -103,17 +109,24 @@ static void initial_state(Instance *c) {
     double *r = c->s.r;
     plant_initial_state(r + VR_INIT, r + VR_INIT + 3, r + VR_INIT + 6, r + VR_INIT + 9,
                         r + VR_INIT + 12, r + VR_STATE);
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
 }
 
-/* Euler angles, rotor wrench and derivatives from the current state and inputs. */
-static void update_outputs(Instance *c) {
+/* Bring the calculated group holding value reference vr up to date (Euler angles, rotor
+ * wrench or derivatives, from the current state and inputs). */
+static void update_for(Instance *c, fmi2ValueReference vr) {
     double *r = c->s.r;
-    if (!c->dirty) return;
-    plant_euler(r + VR_STATE, r + VR_EULER);
-    plant_wrench(&c->P, r + VR_STATE, r + VR_WRENCH);
-    plant_derivative(&c->P, r + VR_STATE, r + VR_CMD, r + VR_DIST, r + VR_DER);
-    c->dirty = 0;
+    if (vr >= VR_DER) {
+        if (c->dirty & DIRTY_DER)
+            plant_derivative(&c->P, r + VR_STATE, r + VR_CMD, r + VR_DIST, r + VR_DER);
+        c->dirty &= ~DIRTY_DER;
+    } else if (vr >= VR_WRENCH) {
+        if (c->dirty & DIRTY_WRENCH) plant_wrench(&c->P, r + VR_STATE, r + VR_WRENCH);
+        c->dirty &= ~DIRTY_WRENCH;
+    } else if (vr >= VR_EULER) {
+        if (c->dirty & DIRTY_EULER) plant_euler(r + VR_STATE, r + VR_EULER);
+        c->dirty &= ~DIRTY_EULER;
+    }
 }
 
 #define INSTANCE(fn)                                               \
@@ -154,7 +167,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->logging = loggingOn ? 1 : 0;
     memcpy(c->s.r, START_VALUES, sizeof c->s.r);
     c->s.mode = MODE_INSTANTIATED;
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
     return c;
 }
 
@@ -199,7 +212,7 @@ fmi2Status fmi2Reset(fmi2Component comp) {
     memcpy(c->s.r, START_VALUES, sizeof c->s.r);
     c->s.time = 0.0;
     c->s.mode = MODE_INSTANTIATED;
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
     return fmi2OK;
 }
 
@@ -213,9 +226,9 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
         if (!load_params(c)) return fmi2Error;
         initial_state(c);
     }
-    update_outputs(c);
     for (i = 0; i < nvr; ++i) {
-        if (vr[i] >= NVR) return fail(c, "fmi2GetReal: unknown value reference %s", "");
+        if (vr[i] >= NVR) return fail(c, "fmi2GetReal: %s", "unknown value reference");
+        if (c->dirty) update_for(c, vr[i]);
         value[i] = c->s.r[vr[i]];
     }
     return fmi2OK;
@@ -232,7 +245,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             return fail(c, "fmi2SetReal: %s", "parameters are fixed after initialization");
         c->s.r[v] = value[i];
     }
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
     return fmi2OK;
 }
 
@@ -284,7 +297,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
     INSTANCE("fmi2SetFMUstate");
     if (!state) return fail(c, "%s", "fmi2SetFMUstate: null state");
     memcpy(&c->s, state, sizeof(Snapshot));
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
     if (c->s.mode != MODE_INSTANTIATED && c->s.mode != MODE_INIT && !load_params(c))
         return fmi2Error;
     return fmi2OK;
@@ -371,14 +384,14 @@ fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_
     INSTANCE("fmi2SetContinuousStates");
     if (nx != PLANT_NX) return fail(c, "fmi2SetContinuousStates: %s", "wrong number of states");
     memcpy(c->s.r + VR_STATE, x, PLANT_NX * sizeof(double));
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
     return fmi2OK;
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t nx) {
     INSTANCE("fmi2GetDerivatives");
     if (nx != PLANT_NX) return fail(c, "fmi2GetDerivatives: %s", "wrong number of states");
-    update_outputs(c);
+    update_for(c, VR_DER);
     memcpy(derivatives, c->s.r + VR_DER, PLANT_NX * sizeof(double));
     return fmi2OK;
 }
@@ -432,7 +445,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     h = communicationStepSize - (double)steps * h;
     if (h > 1e-9 * r[VR_STEP]) plant_rk4_step(&c->P, x, r + VR_CMD, r + VR_DIST, h);
     c->s.time = currentCommunicationPoint + communicationStepSize;
-    c->dirty = 1;
+    c->dirty = DIRTY_ALL;
     for (k = 0; k < PLANT_NX; ++k) {
         if (!isfinite(x[k])) {
             c->s.mode = MODE_ERROR;
