@@ -1,0 +1,338 @@
+"""Constraint spaces: the force polygon with the c_p circles (Fig 4.1), the attitude
+polytope in 3D with a yaw-ratio slider and its roll/pitch slice (Fig 4.2–4.13), and
+the attainable wrench set in newtons with the hover point and margins.
+
+The shapes come from :mod:`studio.analysis.polytopes` and
+:mod:`studio.analysis.wrench_set`; this panel only draws them. The seed's shapes
+depend on the rotor count alone, so their meshes are re-sent only when n changes.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from studio.allocation import WRENCH_AXES
+from studio.analysis.hull import polygon_from_halfspaces
+from studio.analysis.polytopes import attitude_polytope, attitude_slice, force_polygon
+from studio.analysis.wrench_set import hover_margins, wrench_set
+from studio.app import notes, plots
+from studio.design import Design
+
+if TYPE_CHECKING:
+    from studio.app.session import Session
+
+POWER_FACTORS: tuple[tuple[str, float], ...] = (("½", 0.5), ("⅔", 2.0 / 3.0), ("2", 2.0))
+"""The circular power factors c_p of Fig 4.1 (radius √c_p in u′/u′₃)."""
+
+ATTITUDE_ORIGIN = np.array([0.0, 1.25, 0.0])
+"""Where the attitude polytope sits in the scene (m), left of the airframe."""
+ATTITUDE_SIZE_M = 0.7
+"""Drawn size of the attitude polytope's largest extent (m)."""
+FORCE_SET_ORIGIN = np.array([0.0, -1.25, -0.45])
+"""Where the zero-torque force set sits in the scene (m), right of the airframe."""
+FORCE_SET_HEIGHT_M = 0.8
+"""Drawn height of the force set's largest extent (m)."""
+AXIS_LABELS: dict[str, str] = {"Fx": "F_x", "Fy": "F_y", "Fz": "F_z", "tau_x": "τ_x",
+                               "tau_y": "τ_y", "tau_z": "τ_z"}
+
+
+def _triangles(vertices: np.ndarray, facets: tuple[tuple[int, ...], ...]) -> np.ndarray:
+    tris = [(f[0], f[j], f[j + 1]) for f in facets for j in range(1, len(f) - 1)]
+    return np.asarray(tris, dtype=np.uint32).reshape(-1, 3)
+
+
+def _edges(vertices: np.ndarray, facets: tuple[tuple[int, ...], ...]) -> np.ndarray:
+    seen: set[tuple[int, int]] = set()
+    for f in facets:
+        for j in range(len(f)):
+            a, b = f[j], f[(j + 1) % len(f)]
+            seen.add((min(a, b), max(a, b)))
+    return np.array([[vertices[a], vertices[b]] for a, b in sorted(seen)], dtype=float)
+
+
+def _loop(vertices: np.ndarray) -> np.ndarray:
+    v = np.asarray(vertices, dtype=float)
+    return np.stack([v, np.roll(v, -1, axis=0)], axis=1)
+
+
+class ConstraintsPanel:
+    """Force polygon, attitude polytope and slice, attainable wrench set."""
+
+    def __init__(self) -> None:
+        self._n = 0
+        self._force_key: tuple[int, bool] | None = None
+        self._attitude_nodes: list[Any] = []
+        self._scale = 1.0
+        self._yaw_limit = 1.0
+        self._force_nodes: list[Any] = []
+        self._force_vertices: np.ndarray | None = None
+
+    def build(self, session: Session) -> None:
+        gui = session.gui
+        x0 = np.array([0.0, 1.0])
+        with session.tab("Constraints"):
+            self.force_plot = gui.add_uplot(
+                tuple([x0] * 9),
+                (
+                    {"label": "u′₁/u′₃"},
+                    plots.series("force polygon", "#1f77b4", width=2.0),
+                    plots.series("force polygon (lower edge)", "#1f77b4", width=2.0),
+                    *[s for label, _ in POWER_FACTORS for s in (
+                        plots.series(f"c_p = {label}", "#999999", dash=[4, 3], width=1.0),
+                        plots.series(f"c_p = {label} (lower)", "#999999", dash=[4, 3],
+                                     width=1.0))],
+                ),
+                title="Force polygon (Eq 4.9, 4.13) with c_p = ½, ⅔, 2 (Fig 4.1)",
+                aspect=1.0, legend={"show": False}, scales=plots.scales(),
+                axes=({"label": "forward effort u′₁/u′₃"},
+                      {"label": "lateral effort u′₂/u′₃"}))
+            self.force_info = gui.add_html("")
+            gui.add_markdown(notes.FORCE_POLYGON)
+            self.yaw_ratio = gui.add_slider("Yaw ratio u′₆/u′₃", -0.5, 0.5, 0.01, 0.0,
+                                            hint="Slice of the attitude polytope (Fig 4.3–4.13)")
+            self.yaw_ratio.on_update(session.guarded(
+                lambda _e: self._draw_slice(session, session.state.shown or session.design)))
+            self.slice_plot = gui.add_uplot(
+                tuple([x0] * 5),
+                (
+                    {"label": "u′₄/u′₃"},
+                    plots.series("slice at this yaw ratio", "#000000", width=2.0),
+                    plots.series("slice (lower edge)", "#000000", width=2.0),
+                    plots.series("zero-yaw slice", "#9e9e9e", dash=[4, 3]),
+                    plots.series("zero-yaw slice (lower)", "#9e9e9e", dash=[4, 3]),
+                ),
+                title="Roll/pitch slice of the attitude polytope", aspect=1.0,
+                legend={"show": False}, scales=plots.scales(),
+                axes=({"label": "roll effort u′₄/u′₃"}, {"label": "pitch effort u′₅/u′₃"}))
+            self.slice_info = gui.add_html("")
+            self.show_attitude = gui.add_checkbox("Show attitude polytope in 3D", True)
+            self.show_attitude.on_update(session.guarded(lambda _e: self._visibility()))
+            gui.add_markdown(notes.ATTITUDE)
+            self.hover_plot = gui.add_uplot(
+                tuple([x0] * 4),
+                (
+                    {"label": "F_x (N)"},
+                    plots.series("forces at hover thrust", "#6a1b9a", width=2.0),
+                    plots.series("(lower edge)", "#6a1b9a", width=2.0),
+                    plots.series("hover point", "#000000", points=True, size=9,
+                                 show_line=False),
+                ),
+                title="Planar force available while hovering (N, zero torque)", aspect=1.0,
+                legend={"show": False}, scales=plots.scales(),
+                axes=({"label": "forward F_x (N)"}, {"label": "lateral F_y (N)"}))
+            self.margins = gui.add_html("")
+            self.show_force_set = gui.add_checkbox("Show force set in 3D", True)
+            self.show_force_set.on_update(session.guarded(lambda _e: self._visibility()))
+            gui.add_markdown(notes.WRENCH_SET)
+
+    def _visibility(self) -> None:
+        for node in self._attitude_nodes:
+            node.visible = self.show_attitude.value
+        for node in self._force_nodes:
+            node.visible = self.show_force_set.value
+
+    # -- the attitude polytope in the 3D scene -------------------------------------------
+
+    def _rebuild_attitude(self, session: Session, design: Design) -> None:
+        for node in self._attitude_nodes:
+            node.remove()
+        poly = attitude_polytope(design)
+        v = np.asarray(poly.vertices, dtype=float)
+        extent = float(np.max(np.abs(v))) or 1.0
+        self._scale = ATTITUDE_SIZE_M / (2 * extent)
+        self._yaw_limit = float(poly.extent([0.0, 0.0, 1.0]))
+        drawn = v * self._scale
+        scene = session.scene
+        base = "/constraints/attitude"
+        visible = self.show_attitude.value
+        nodes = [
+            scene.add_frame(base, show_axes=False, position=ATTITUDE_ORIGIN, visible=visible),
+            scene.add_mesh_simple(f"{base}/faces", drawn.astype(np.float32),
+                                  _triangles(drawn, poly.facets), color=(0, 188, 212),
+                                  opacity=0.25, side="double", visible=visible),
+            scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
+                                    (0, 120, 140), thickness=0.004, visible=visible),
+            scene.add_line_segments(
+                f"{base}/axes", np.array([[[-0.45, 0, 0], [0.45, 0, 0]],
+                                          [[0, -0.45, 0], [0, 0.45, 0]],
+                                          [[0, 0, -0.45], [0, 0, 0.45]]]),
+                np.array([[[200, 0, 0]] * 2, [[0, 160, 0]] * 2, [[0, 0, 200]] * 2]),
+                thickness=0.003, visible=visible),
+            scene.add_label(f"{base}/roll", "roll u′₄/u′₃", position=(0.47, 0, 0),
+                            font_screen_scale=0.7, visible=visible),
+            scene.add_label(f"{base}/pitch", "pitch u′₅/u′₃", position=(0, 0.47, 0),
+                            font_screen_scale=0.7, visible=visible),
+            scene.add_label(f"{base}/yaw", "yaw u′₆/u′₃", position=(0, 0, 0.47),
+                            font_screen_scale=0.7, visible=visible),
+            scene.add_label(f"{base}/title", "attitude polytope", position=(0, 0, -0.5),
+                            font_screen_scale=0.8, visible=visible),
+        ]
+        self._slice_node = scene.add_line_segments(
+            f"{base}/slice", np.zeros((1, 2, 3)), (0, 0, 0), thickness=0.008, visible=visible)
+        nodes.append(self._slice_node)
+        self._attitude_nodes = nodes
+        limit = round(self._yaw_limit, 2)
+        self.yaw_ratio.min, self.yaw_ratio.max = -limit, limit
+        if abs(self.yaw_ratio.value) > limit:
+            self.yaw_ratio.value = 0.0
+
+    def _draw_slice(self, session: Session, design: Design) -> None:
+        yaw = float(self.yaw_ratio.value)
+        cut = attitude_slice(design, yaw)
+        zero = attitude_slice(design, 0.0)
+        extent = 1.1 * float(np.max(np.abs(attitude_polytope(design).vertices[:, :2])))
+        polys = [p.vertices for p in (cut, zero) if p is not None]
+        grid = plots.polygon_grid(polys, [], extent=extent)
+        nan = np.full(grid.shape, np.nan)
+        cu, cl = plots.polygon_series(cut.vertices, grid) if cut is not None else (nan, nan)
+        zu, zl = plots.polygon_series(zero.vertices, grid) if zero is not None else (nan, nan)
+        with session.client.atomic():
+            self.slice_plot.data = (grid, cu, cl, zu, zl)
+            plots.set_scales(self.slice_plot,
+                             plots.scales(x=(-extent, extent), y=(-extent, extent)))
+            if cut is None:
+                self.slice_info.content = (
+                    f"<div style='padding:0 0.6em;font-size:0.82em'>No roll/pitch effort is "
+                    f"possible at u′₆/u′₃ = {yaw:+.2f} (beyond ±{self._yaw_limit:.3f}).</div>")
+                self._slice_node.visible = False
+            else:
+                self.slice_info.content = (
+                    f"<div id='studio-slice' data-edges='{cut.edges}' style='padding:0 0.6em;"
+                    f"font-size:0.82em'>Slice at u′₆/u′₃ = {yaw:+.2f}: a polygon with "
+                    f"<b>{cut.edges}</b> sides (zero yaw: {zero.edges if zero else 0}).</div>")
+                pts = np.column_stack([cut.vertices, np.full(cut.edges, yaw)]) * self._scale
+                self._slice_node.points = _loop(pts)
+                self._slice_node.visible = self.show_attitude.value
+        session.client.flush()
+
+    # -- update --------------------------------------------------------------------------
+
+    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        n = design.airframe.rotor_count
+        force_key = (n, force_polygon(design) is None)
+        if force_key != self._force_key:
+            self._force_key = force_key
+            self._draw_force_polygon(design)
+        if n != self._n:
+            self._n = n
+            self._rebuild_attitude(session, design)
+            self._draw_slice(session, design)
+        self._draw_wrench_set(session, design)
+
+    # -- the attainable wrench set (N) ----------------------------------------------------
+
+    def _draw_wrench_set(self, session: Session, design: Design) -> None:
+        ws = wrench_set(design)
+        hover = hover_margins(design)
+        weight = float(hover.wrench[2])
+        self.margins.content = _margins_html(ws, hover)
+        poly = ws.force_set_at_zero_torque
+        if poly is None:
+            nan = np.array([np.nan, np.nan])
+            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan)
+            self._set_force_mesh(session, None, weight)
+            return
+        h = np.asarray(poly.halfspaces, dtype=float)
+        cut = polygon_from_halfspaces(
+            np.column_stack([h[:, 0], h[:, 1], h[:, 2] * weight + h[:, 3]]),
+            axes=("Fx", "Fy"), hints=(np.zeros(2),))
+        if cut is None:
+            nan = np.array([np.nan, np.nan])
+            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan)
+        else:
+            extent = 1.15 * float(np.max(np.abs(cut.vertices)))
+            grid = plots.polygon_grid([cut.vertices, np.zeros((1, 2))], [], extent=extent,
+                                      samples=81)
+            up, low = plots.polygon_series(cut.vertices, grid)
+            self.hover_plot.data = (grid, up, low, plots.marker(grid, 0.0, 0.0))
+            plots.set_scales(self.hover_plot,
+                             plots.scales(x=(-extent, extent), y=(-extent, extent)))
+        self._set_force_mesh(session, poly, weight)
+
+    def _set_force_mesh(self, session: Session, poly: Any, weight: float) -> None:
+        vertices = None if poly is None else np.asarray(poly.vertices, dtype=float)
+        if vertices is not None and self._force_vertices is not None \
+                and vertices.shape == self._force_vertices.shape \
+                and np.allclose(vertices, self._force_vertices, rtol=0, atol=1e-9):
+            return
+        for node in self._force_nodes:
+            node.remove()
+        self._force_nodes = []
+        self._force_vertices = vertices
+        if vertices is None:
+            return
+        scale = FORCE_SET_HEIGHT_M / max(float(np.max(np.abs(vertices))), 1e-9)
+        drawn = vertices * scale
+        scene = session.scene
+        base = "/constraints/force_set"
+        visible = self.show_force_set.value
+        hover = np.array([0.0, 0.0, weight * scale])
+        self._force_nodes = [
+            scene.add_frame(base, show_axes=False, position=FORCE_SET_ORIGIN, visible=visible),
+            scene.add_mesh_simple(f"{base}/faces", drawn.astype(np.float32),
+                                  _triangles(drawn, poly.facets), color=(156, 39, 176),
+                                  opacity=0.22, side="double", visible=visible),
+            scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
+                                    (106, 27, 154), thickness=0.004, visible=visible),
+            scene.add_icosphere(f"{base}/hover", radius=0.02, color=(0, 0, 0),
+                                position=hover, visible=visible),
+            scene.add_label(f"{base}/hover_label", f"hover m·g = {weight:.1f} N",
+                            position=hover + np.array([0.03, 0.0, 0.03]),
+                            font_screen_scale=0.7, visible=visible),
+            scene.add_label(f"{base}/title", "forces at zero torque (N)",
+                            position=(0.0, 0.0, -0.06), font_screen_scale=0.8,
+                            visible=visible),
+        ]
+
+    def _draw_force_polygon(self, design: Design) -> None:
+        poly = force_polygon(design)
+        radii = [float(np.sqrt(c)) for _, c in POWER_FACTORS]
+        verts = None if poly is None else np.asarray(poly.vertices, dtype=float)
+        extent = 1.1 * max(max(radii), 0.0 if verts is None else float(np.max(np.abs(verts))))
+        grid = plots.polygon_grid([] if verts is None else [verts], radii, extent=extent)
+        nan = np.full(grid.shape, np.nan)
+        pu, pl = plots.polygon_series(verts, grid) if verts is not None else (nan, nan)
+        circles = [s for r in radii for s in plots.circle_series(r, grid)]
+        self.force_plot.data = (grid, pu, pl, *circles)
+        plots.set_scales(self.force_plot, plots.scales(x=(-extent, extent), y=(-extent, extent)))
+        if poly is None:
+            text = ("This design has no independent planar force (a parallel or under-actuated "
+                    "airframe): there is no force polygon.")
+        else:
+            text = (f"The force polygon of n = {design.airframe.rotor_count} has "
+                    f"<b>{poly.edges}</b> sides; it reaches c_p = "
+                    f"{poly.extent([1.0, 0.0]) ** 2:.3f} forward, "
+                    f"{poly.extent([0.0, 1.0]) ** 2:.3f} lateral and "
+                    f"{poly.extent([-1.0, 0.0]) ** 2:.3f} backward.")
+        self.force_info.content = (f"<div id='studio-force-polygon' style='padding:0 0.6em;"
+                                   f"font-size:0.82em'>{text}</div>")
+
+
+def _margins_html(ws: Any, hover: Any) -> str:
+    rows = []
+    for k, axis in enumerate(WRENCH_AXES):
+        unit = "N" if k < 3 else "N·m"
+
+        def cell(v: float, unit: str = unit) -> str:
+            return "—" if not np.isfinite(v) else f"{v:.2f} {unit}"
+
+        rows.append(
+            f"<tr><td style='padding:0 6px'>{AXIS_LABELS[axis]}</td>"
+            f"<td style='padding:0 6px;text-align:right;font-family:monospace'>"
+            f"+{cell(float(hover.margins_plus[k]))}</td>"
+            f"<td style='padding:0 6px;text-align:right;font-family:monospace'>"
+            f"−{cell(float(hover.margins_minus[k]))}</td></tr>")
+    state = ("hover is feasible" if hover.feasible else
+             "hover is inside the set (not with the minimum-norm speeds)"
+             if hover.in_attainable_set else "hover is NOT attainable")
+    note = "" if ws.force_set_at_zero_torque is not None else (
+        f"<div style='color:#666'>No zero-torque force set: "
+        f"{ws.force_set_at_zero_torque_note}.</div>")
+    return (
+        "<div id='studio-margins' style='padding:0 0.6em;font-size:0.8em'>"
+        f"<b>Hover margins</b> (extra wrench on top of hover, 0 ≤ ω ≤ ω_max; {state})"
+        "<table style='border-collapse:collapse'><tr style='color:#666'><td>axis</td>"
+        "<td style='text-align:right'>+</td><td style='text-align:right'>−</td></tr>"
+        + "".join(rows) + "</table>" + note + "</div>")

@@ -1,0 +1,161 @@
+"""Efficiency: ε versus β for both sign relations (Fig 6.28), cross-span isoclines
+(Fig 4.29) with the design marked, and a table of the current values (Eq 4.5–4.18).
+
+All numbers come from :mod:`studio.analysis.efficiency` and
+:mod:`studio.analysis.compensation`.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from studio.analysis.compensation import DEFAULT_SPAN_CLASSES_M, cross_span_compensation, isoclines
+from studio.analysis.efficiency import efficiency, efficiency_curves, table63_reading
+from studio.app import notes, plots
+from studio.design import Design
+
+if TYPE_CHECKING:
+    from studio.app.session import Session
+
+BETA_GRID_DEG = np.linspace(0.0, 89.5, 180)
+"""β samples of the efficiency curves (the design range 0 ≤ β < 90°)."""
+ISOCLINE_GRID_DEG = np.linspace(0.0, 80.0, 161)
+"""β samples of the isoclines (Fig 4.29)."""
+
+
+def _fmt(x: float | None, digits: int = 4) -> str:
+    if x is None:
+        return "—"
+    if not math.isfinite(x):
+        return "∞"
+    return f"{x:.{digits}g}"
+
+
+def _relation_label(sign_relation: int) -> str:
+    return "sgn α = q₁" if sign_relation > 0 else "sgn α = −q₁"
+
+
+class EfficiencyPanel:
+    """Efficiency curves, isoclines and the table of current values."""
+
+    def build(self, session: Session) -> None:
+        gui = session.gui
+        with session.tab("Efficiency"):
+            self.table = gui.add_html("")
+            x0 = np.array([0.0, 1.0])
+            self.torque_plot = gui.add_uplot(
+                (x0, x0, x0, x0, x0, x0, x0),
+                (
+                    {"label": "β (°)"},
+                    plots.series("ε_z", "#7f7f7f"),
+                    plots.series("ε_τx=ε_τy, sgn α = −q₁", plots.PALETTE[0]),
+                    plots.series("ε_τx=ε_τy, sgn α = q₁", plots.PALETTE[0], dash=[6, 4]),
+                    plots.series("ε_n,x+ (−q₁)", plots.PALETTE[2]),
+                    plots.series("ε_n,x+ (q₁)", plots.PALETTE[2], dash=[6, 4]),
+                    plots.series("this design", "#000000", points=True, show_line=False),
+                ),
+                title="Throttle, roll/pitch and forward efficiency vs β (Fig 6.28)",
+                aspect=1.5, scales=plots.scales(y=(0.0, 1.6)),
+                axes=({"label": "β (°)"}, {"label": "ε"}))
+            self.yaw_plot = gui.add_uplot(
+                (x0, x0, x0, x0),
+                (
+                    {"label": "β (°)"},
+                    plots.series("ε_τz, sgn α = −q₁", plots.PALETTE[1]),
+                    plots.series("ε_τz, sgn α = q₁", plots.PALETTE[1], dash=[6, 4]),
+                    plots.series("this design", "#000000", points=True, show_line=False),
+                ),
+                title="Yaw efficiency ε_τz vs β (Eq 4.5)", aspect=1.8,
+                scales=plots.scales(y=(0.0, 1.0)),
+                axes=({"label": "β (°)"}, {"label": "ε_τz"}))
+            gui.add_markdown(notes.EFFICIENCY)
+            k = len(DEFAULT_SPAN_CLASSES_M) + 1
+            self.iso_plot = gui.add_uplot(
+                tuple([x0] * (k + 4)),
+                (
+                    {"label": "β (°)"},
+                    *[plots.series(f"L_j = {lj:g} m", plots.PALETTE[(i + 3) % 8], width=1.0)
+                      for i, lj in enumerate(DEFAULT_SPAN_CLASSES_M)],
+                    plots.series("this L_j (approx.)", "#000000", width=2.0),
+                    plots.series("this L_j, exact sgn α = q₁", "#000000", dash=[4, 3], width=1),
+                    plots.series("this L_j, exact sgn α = −q₁", "#000000", dash=[1, 3],
+                                 width=1),
+                    plots.series("this design (β, L)", "#d62728", points=True, size=9,
+                                 show_line=False),
+                ),
+                title="Cross-span compensation isoclines (Fig 4.29)", aspect=1.3,
+                scales=plots.scales(y=(0.0, 2.2)),
+                axes=({"label": "β (°)"}, {"label": "compensated span L_i (m)"}))
+            gui.add_markdown(notes.ISOCLINES)
+
+    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        a = design.airframe
+        beta = a.tilt_deg
+        eff = efficiency(design)
+        comp = cross_span_compensation(design)
+        rel_row = 0 if a.alpha_sign * a.spin_q1 < 0 else 1
+
+        grid = plots.with_point(BETA_GRID_DEG, beta)
+        curves = efficiency_curves(design, beta_deg=grid)
+        at = int(np.argmin(np.abs(grid - beta)))
+        mark = np.full(grid.shape, np.nan)
+        mark[at] = curves.eps_tau_x[rel_row, at]
+        self.torque_plot.data = (
+            grid, curves.eps_z, curves.eps_tau_x[0], curves.eps_tau_x[1],
+            curves.eps_n_x_plus[0], curves.eps_n_x_plus[1], mark)
+        top = 1.15 * max(1.0, float(np.nanmax(curves.eps_tau_x)))
+        plots.set_scales(self.torque_plot, plots.scales(y=(0.0, round(top, 2))))
+        yaw_mark = np.full(grid.shape, np.nan)
+        yaw_mark[at] = curves.eps_tau_z[rel_row, at]
+        self.yaw_plot.data = (grid, curves.eps_tau_z[0], curves.eps_tau_z[1], yaw_mark)
+        finite = curves.eps_tau_z[np.isfinite(curves.eps_tau_z)]
+        top = 1.1 * float(finite.max()) if finite.size else 1.0
+        plots.set_scales(self.yaw_plot, plots.scales(y=(0.0, float(f"{top:.2g}"))))
+
+        iso_grid = plots.with_point(ISOCLINE_GRID_DEG, min(beta, 89.0))
+        iso = isoclines(beta_deg=iso_grid, drag_to_thrust_m=design.drag_to_thrust_m,
+                        span_classes_m=(*DEFAULT_SPAN_CLASSES_M, a.comparator_span_m))
+        assert iso.exact_m is not None
+        iso_mark = plots.marker(iso_grid, min(beta, 89.0), a.cross_span_m)
+        self.iso_plot.data = (iso_grid, *iso.approximate_m, iso.exact_m[0][-1],
+                              iso.exact_m[1][-1], iso_mark)
+        top = max(2.2, 1.1 * a.cross_span_m)
+        plots.set_scales(self.iso_plot, plots.scales(y=(0.0, top)))
+
+        t63 = table63_reading(beta_rad=math.radians(beta), alpha_sign=a.alpha_sign,
+                              spin_q1=a.spin_q1, span_m=a.cross_span_m,
+                              comparator_span_m=a.comparator_span_m,
+                              drag_to_thrust_m=design.drag_to_thrust_m)
+        self.table.content = self._table(design, eff, comp, float(t63.eps_tau_xy))
+
+    def _table(self, design: Design, eff: Any, comp: Any, t63_xy: float) -> str:
+        a = design.airframe
+        rows = [
+            ("ε_z throttle (Eq 4.5)", _fmt(eff.eps_z)),
+            ("ε_τx roll (Eq 4.16)", _fmt(eff.eps_tau_x)),
+            ("ε_τy pitch (Eq 4.16)", _fmt(eff.eps_tau_y)),
+            ("ε_τz yaw (Eq 4.5)", _fmt(eff.eps_tau_z)),
+            ("ε_n,x+ forward (Eq 4.10)", _fmt(eff.eps_n_x_plus)),
+            ("ε_n,y lateral (Eq 4.10)", _fmt(eff.eps_n_lateral)),
+            ("ε_n,x− backward (Eq 4.10)", _fmt(eff.eps_n_x_minus)),
+            ("ε_τx,y in Table 6.3's reading", _fmt(t63_xy)),
+            ("L_i approx. L_j/cos β (Eq 4.18)", f"{comp.approximate_m:.4f} m"),
+            ("L_i exact, this relation (Eq 4.17)",
+             "—" if comp.exact_for_design_m is None else f"{comp.exact_for_design_m:.4f} m"),
+        ]
+        body = "".join(
+            f"<tr><td style='padding:1px 6px'>{html.escape(k)}</td>"
+            f"<td style='padding:1px 6px;text-align:right;font-family:monospace'>"
+            f"{html.escape(v)}</td></tr>" for k, v in rows)
+        return (
+            "<div id='studio-efficiency' style='font-size:0.82em;padding:0 0.5em'>"
+            f"<div>This design: {_relation_label(a.alpha_sign * a.spin_q1)}, β = {a.tilt_deg:g}°,"
+            f" L_i = {a.cross_span_m:g} m, L_j = {a.comparator_span_m:g} m, "
+            f"d/b = {1000 * design.drag_to_thrust_m:.4g} mm</div>"
+            f"<table style='border-collapse:collapse;width:100%'>{body}</table>"
+            "<div style='color:#666'>Table 6.3 puts L_i in the drag term and swaps its yaw "
+            "headers; the studio follows Eq 4.5/4.16 (SPEC-NOTES erratum 2).</div></div>")

@@ -1,0 +1,158 @@
+"""Readouts: the fully-actuated badge (rank, condition number), hover speed of each rotor
+as a fraction of ω_max, the largest forward/lateral force at hover (N) and the
+cross-span compensation spans — every number from the analysis library.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from studio.allocation import allocation
+from studio.analysis.compensation import cross_span_compensation
+from studio.analysis.wrench_set import HoverMargins, hover_margins
+from studio.app import meshes, notes
+from studio.conventions import spin_name
+from studio.design import Design
+from studio.geometry import rotor_geometry
+
+if TYPE_CHECKING:
+    from studio.app.session import Session
+
+
+def badge_html(design: Design) -> str:
+    """The fully-actuated badge: rank, condition number, missing axes."""
+    alloc = allocation(design)
+    if alloc.fully_actuated:
+        colour, text = "#1b7f3b", "FULLY ACTUATED"
+        detail = "every force and torque direction is independent"
+    else:
+        colour, text = "#b26a00", "UNDER-ACTUATED"
+        detail = "cannot produce independently: " + ", ".join(alloc.missing_axes)
+    cond = alloc.condition_number
+    cond_text = "∞" if not math.isfinite(cond) else f"{cond:.3g}"
+    return (
+        f"<div id='studio-badge' data-rank='{alloc.rank}' style='padding:0.3em 0.6em'>"
+        f"<span style='background:{colour};color:white;border-radius:4px;padding:2px 8px;"
+        f"font-weight:600;font-size:0.85em'>{text}</span> "
+        f"<span style='font-size:0.85em'>rank A = <b>{alloc.rank}</b> / 6 · condition "
+        f"number <b>{cond_text}</b></span><br><span style='font-size:0.78em;color:#555'>"
+        f"{html.escape(detail)}</span></div>")
+
+
+def _bar(fraction: float) -> str:
+    pct = max(0.0, min(1.0, fraction)) * 100
+    colour = "#2e7d32" if fraction <= 0.75 else ("#ef6c00" if fraction <= 1.0 else "#c62828")
+    return (f"<div style='background:#eee;width:100%;height:0.7em;border-radius:3px'>"
+            f"<div style='background:{colour};width:{pct:.1f}%;height:100%;"
+            f"border-radius:3px'></div></div>")
+
+
+def hover_html(design: Design, hover: HoverMargins) -> str:
+    """Per-rotor hover speed as a fraction of ω_max (with spin direction)."""
+    geometry = rotor_geometry(design)
+    wmax = design.rotor.max_speed_rad_s
+    fractions = np.asarray(hover.speed_fraction, dtype=float)
+    rows = []
+    for i, frac in enumerate(fractions):
+        q = int(geometry.spin[i])
+        rgb = meshes.spin_rgb(q)
+        arrow = "↺" if q < 0 else "↻"
+        w = frac * wmax
+        rows.append(
+            f"<tr><td style='padding:0 4px'>{i + 1}</td>"
+            f"<td style='padding:0 4px;color:rgb{rgb};font-weight:600' "
+            f"title='{spin_name(q)}'>{arrow} {spin_name(q).upper()}</td>"
+            f"<td style='padding:0 4px;text-align:right;font-family:monospace'>{w:.0f}</td>"
+            f"<td style='padding:0 4px;text-align:right;font-family:monospace'>"
+            f"{100 * frac:.1f}%</td><td style='width:40%'>{_bar(frac)}</td></tr>")
+    return (
+        "<div id='studio-hover' style='padding:0 0.5em;font-size:0.8em'>"
+        "<b>Hover speed of each rotor</b> (minimum-norm, ω² = A⁺·Γ_hover) as a share of "
+        f"ω_max = {wmax:g} rad/s"
+        "<table style='width:100%;border-collapse:collapse'><tr style='color:#666'>"
+        "<td>#</td><td>spin</td><td style='text-align:right'>rad/s</td>"
+        "<td style='text-align:right'>of ω_max</td><td></td></tr>"
+        + "".join(rows) + "</table>" + _feasibility(hover) + "</div>")
+
+
+def _feasibility(hover: HoverMargins) -> str:
+    if hover.feasible:
+        return "<div style='color:#1b7f3b'>Hover is feasible: every rotor within 0 … ω_max.</div>"
+    if hover.in_attainable_set:
+        return ("<div style='color:#b26a00'>The minimum-norm speeds leave the limits, but other "
+                "admissible speeds can hold hover.</div>")
+    return "<div style='color:#c62828'><b>Hover is not feasible</b> with these rotors.</div>"
+
+
+def forces_html(design: Design, hover: HoverMargins) -> str:
+    """Max forward/lateral force while holding hover, in N."""
+    rows = [
+        ("forward +x", hover.margin("Fx", 1)), ("backward −x", hover.margin("Fx", -1)),
+        ("left +y", hover.margin("Fy", 1)), ("right −y", hover.margin("Fy", -1)),
+    ]
+
+    def cell(v: float) -> str:
+        return "out of reach" if not math.isfinite(v) else f"{v:.2f} N"
+
+    body = "".join(
+        f"<tr><td style='padding:0 6px'>{html.escape(k)}</td><td style='padding:0 6px;"
+        f"text-align:right;font-family:monospace'>{cell(v)}</td></tr>" for k, v in rows)
+    weight = design.body.mass_kg * 9.80665
+    return (
+        "<div id='studio-forces' style='padding:0.3em 0.5em;font-size:0.8em'>"
+        "<b>Largest planar force at hover</b> (weight m·g = "
+        f"{weight:.2f} N held, zero torque, 0 ≤ ω ≤ ω_max)"
+        f"<table style='border-collapse:collapse'>{body}</table></div>")
+
+
+def compensation_html(design: Design) -> str:
+    """Cross-span compensation spans (Eq 4.17–4.18)."""
+    comp = cross_span_compensation(design)
+    a = design.airframe
+    exact = comp.exact_for_design_m
+    rows = [
+        ("design span L_i", f"{a.cross_span_m:.4f} m",
+         f"ε_τ = {comp.epsilon_tau_at_design_span:.4f}"),
+        ("approximate L_j/cos β (Eq 4.18)", f"{comp.approximate_m:.4f} m",
+         f"ε_τ = {comp.epsilon_tau_at_approximate:.4f}"),
+        ("exact, this sign relation (Eq 4.17)",
+         "—" if exact is None else f"{exact:.4f} m", "ε_τ = 1"),
+        ("exact, both signs", f"{comp.exact_m[0]:.4f} / {comp.exact_m[1]:.4f} m", ""),
+    ]
+    body = "".join(
+        f"<tr><td style='padding:0 6px'>{html.escape(k)}</td><td style='padding:0 6px;"
+        f"text-align:right;font-family:monospace'>{html.escape(v)}</td>"
+        f"<td style='padding:0 6px;color:#555'>{html.escape(e)}</td></tr>" for k, v, e in rows)
+    return (
+        "<div id='studio-compensation' style='padding:0.3em 0.5em;font-size:0.8em'>"
+        f"<b>Cross-span compensation</b> against L_j = {a.comparator_span_m:g} m"
+        f"<table style='border-collapse:collapse'>{body}</table></div>")
+
+
+class ReadoutsPanel:
+    """Badge, hover speeds, hover forces and compensation spans."""
+
+    def build(self, session: Session) -> None:
+        gui = session.gui
+        with session.tab("Readouts"):
+            self.badge = gui.add_html("")
+            self.hover = gui.add_html("")
+            self.forces = gui.add_html("")
+            self.compensation = gui.add_html("")
+            gui.add_markdown(notes.READOUTS)
+
+    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        hover = hover_margins(design)
+        _set(self.badge, badge_html(design))
+        _set(self.hover, hover_html(design, hover))
+        _set(self.forces, forces_html(design, hover))
+        _set(self.compensation, compensation_html(design))
+
+
+def _set(handle: Any, content: str) -> None:
+    if handle.content != content:
+        handle.content = content

@@ -1,0 +1,165 @@
+"""Starting the browser studio: one viser server, one :class:`Session` per tab.
+
+:func:`serve` is what ``studio serve`` runs. :class:`StudioServer` is the
+non-blocking form used by tests, the benchmark and the screenshot script.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ipaddress
+import socket
+import sys
+import threading
+import time
+from typing import Any
+
+import viser
+
+from studio.app.panels import Panel
+from studio.app.session import CAMERA_LOOK_AT, CAMERA_POSITION, Session
+from studio.design import Design
+
+
+class PortBusyError(RuntimeError):
+    """The requested port is already taken by another program."""
+
+
+def is_loopback(host: str) -> bool:
+    """True for ``localhost`` and loopback addresses (127.0.0.0/8, ::1)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def check_port(host: str, port: int) -> None:
+    """Raise :class:`PortBusyError` if ``host:port`` cannot be bound (viser would silently
+    move to the next port otherwise)."""
+    if port == 0:
+        return
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            raise PortBusyError(
+                f"port {port} on {host} is already in use ({exc.strerror}); stop the other "
+                f"program or choose another port with --port"
+            ) from None
+
+
+class StudioServer:
+    """A running studio: a viser server whose every client gets its own session."""
+
+    def __init__(
+        self,
+        design: Design,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        panels: list[type[Panel]] | None = None,
+        merge_window_s: float = 0.8,
+    ) -> None:
+        check_port(host, port)
+        self.design = design
+        """The design every new tab starts with."""
+        self._panels = panels
+        self._merge_window_s = merge_window_s
+        self._lock = threading.Lock()
+        self.sessions: dict[int, Session] = {}
+        """Live sessions by viser client id."""
+        with contextlib.redirect_stdout(sys.stderr):
+            self.viser = viser.ViserServer(host=host, port=port, label="Multirotor Design Studio",
+                                           verbose=False)
+        self.viser.gui.configure_theme(control_width="large", show_share_button=False)
+        self.viser.initial_camera.position = CAMERA_POSITION
+        self.viser.initial_camera.look_at = CAMERA_LOOK_AT
+        self.viser.on_client_connect(self._connect)
+        self.viser.on_client_disconnect(self._disconnect)
+
+    @property
+    def host(self) -> str:
+        """Bound host."""
+        return self.viser.get_host()
+
+    @property
+    def port(self) -> int:
+        """Bound port (the real one when started with port 0)."""
+        return self.viser.get_port()
+
+    @property
+    def url(self) -> str:
+        """Address to open in a browser."""
+        host = self.host
+        shown = f"[{host}]" if ":" in host else host
+        return f"http://{shown}:{self.port}"
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        try:
+            session = Session(client, self.design, panels=self._panels,
+                              merge_window_s=self._merge_window_s)
+        except Exception as exc:  # a broken tab must not take the server down
+            import traceback
+
+            traceback.print_exc()
+            with contextlib.suppress(Exception):
+                client.add_notification("Studio failed to start this tab", str(exc),
+                                        color="red")
+            return
+        with self._lock:
+            self.sessions[client.client_id] = session
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            session = self.sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    def wait_for_sessions(self, count: int, timeout: float = 30.0) -> list[Session]:
+        """Block until ``count`` sessions exist; return them (oldest first)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                if len(self.sessions) >= count:
+                    return [self.sessions[k] for k in sorted(self.sessions)]
+            time.sleep(0.02)
+        raise TimeoutError(f"{count} session(s) did not connect within {timeout} s")
+
+    def stop(self) -> None:
+        """Close every session and stop the server."""
+        with self._lock:
+            sessions = list(self.sessions.values())
+            self.sessions.clear()
+        for session in sessions:
+            session.close()
+        with contextlib.redirect_stdout(sys.stderr):
+            self.viser.stop()
+
+    def __enter__(self) -> StudioServer:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.stop()
+
+
+def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080) -> None:
+    """Serve the studio on ``host:port`` until interrupted (Ctrl-C)."""
+    if not is_loopback(host):
+        print(
+            f"studio: warning: serving on {host}, which is not a loopback address: anyone who "
+            "can reach this machine can open the studio (there is no login).",
+            file=sys.stderr,
+        )
+    server = StudioServer(design, host=host, port=port)
+    print(f"studio: serving “{design.name}” at {server.url}  (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()

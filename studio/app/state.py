@@ -1,0 +1,225 @@
+"""A session's design state: the accepted design, undo, and coalesced rendering.
+
+No viser here, so the logic is unit-tested without a browser.
+
+- :meth:`DesignState.propose` validates a new design *immediately* (a refused
+  edit raises :class:`~studio.design.DesignError` and changes nothing) and makes
+  it the accepted design; rendering happens later on the worker thread.
+- The worker renders the *latest* accepted design whenever it differs from the
+  one on screen. While a render runs, further edits only replace the pending
+  slot, so during a fast slider drag the stale intermediate designs are dropped
+  and the last one is always shown.
+- Undo restores the accepted design before the last change. Consecutive edits of
+  the same control within ``merge_window_s`` (a slider drag, typing digits into a
+  number entry) count as one change.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from studio.design import Design
+
+Render = Callable[[Design, Design | None], None]
+"""``render(design, previous)``: show ``design`` (``previous`` = what was shown)."""
+
+
+@dataclass(frozen=True)
+class RenderRecord:
+    """Timing of one render (for the benchmark and the status line)."""
+
+    seq: int
+    """Sequence number of the rendered design (1 = the initial design)."""
+    seconds: float
+    """Wall time of the whole render (derivation + every panel + flush), s."""
+
+
+class DesignState:
+    """The accepted design of one session, its undo stack and its render worker."""
+
+    def __init__(
+        self,
+        design: Design,
+        *,
+        render: Render,
+        on_error: Callable[[BaseException], None] | None = None,
+        merge_window_s: float = 0.8,
+        undo_limit: int = 200,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.initial: Design = design
+        """The design the session started with (target of :meth:`reset`)."""
+        self._design = design
+        self._seq = 1
+        self._shown: Design | None = None
+        self._shown_seq = 0
+        self._rendering_seq = 0
+        self._render = render
+        self._on_error = on_error
+        self._merge_window_s = merge_window_s
+        self._clock = clock
+        self._undo: deque[Design] = deque(maxlen=undo_limit)
+        self._last_key: str | None = None
+        self._last_time = -float("inf")
+        self._cond = threading.Condition()
+        self._closed = False
+        self._rendering = False
+        self._thread: threading.Thread | None = None
+        self.records: deque[RenderRecord] = deque(maxlen=2000)
+        """Recent renders, oldest first."""
+        self.renders = 0
+        """Number of renders done."""
+
+    # -- reading -------------------------------------------------------------------------
+
+    @property
+    def design(self) -> Design:
+        """The latest accepted design (what the controls show)."""
+        with self._cond:
+            return self._design
+
+    @property
+    def seq(self) -> int:
+        """Sequence number of the latest accepted design (increments on every change)."""
+        with self._cond:
+            return self._seq
+
+    @property
+    def shown(self) -> Design | None:
+        """The design on screen (``None`` before the first render)."""
+        with self._cond:
+            return self._shown
+
+    @property
+    def shown_seq(self) -> int:
+        """Sequence number of the design on screen."""
+        with self._cond:
+            return self._shown_seq
+
+    @property
+    def rendering_seq(self) -> int:
+        """Sequence number of the design being rendered (or last rendered)."""
+        with self._cond:
+            return self._rendering_seq
+
+    @property
+    def can_undo(self) -> bool:
+        """True when there is a change to undo."""
+        with self._cond:
+            return bool(self._undo)
+
+    # -- changing ------------------------------------------------------------------------
+
+    def propose(
+        self, change: Design | Callable[[Design], Design], *, key: str | None = None
+    ) -> bool:
+        """Accept ``change`` (a design, or a function of the current one).
+
+        Returns ``False`` when the result equals the current design. A
+        :class:`~studio.design.DesignError` raised while building it propagates and
+        leaves everything unchanged. ``key`` names the control for undo merging.
+        """
+        with self._cond:
+            current = self._design
+            new = change(current) if callable(change) else change
+            if new == current:
+                return False
+            now = self._clock()
+            merge = (
+                key is not None
+                and key == self._last_key
+                and now - self._last_time <= self._merge_window_s
+                and bool(self._undo)
+            )
+            if not merge:
+                self._undo.append(current)
+            self._last_key = key
+            self._last_time = now
+            self._set(new)
+            return True
+
+    def undo(self) -> Design | None:
+        """Go back to the design before the last change; ``None`` if there is none."""
+        with self._cond:
+            if not self._undo:
+                return None
+            previous = self._undo.pop()
+            self._last_key = None
+            self._set(previous)
+            return previous
+
+    def reset(self) -> bool:
+        """Return to :attr:`initial` (an undoable change)."""
+        accepted = self.propose(self.initial, key=None)
+        with self._cond:
+            self._last_key = None
+        return accepted
+
+    def _set(self, design: Design) -> None:
+        # Caller holds the lock.
+        self._design = design
+        self._seq += 1
+        self._cond.notify_all()
+
+    # -- worker --------------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Start the render worker (renders the current design at once)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="studio-render", daemon=True)
+            self._thread.start()
+
+    def close(self, timeout: float = 2.0) -> None:
+        """Stop the worker (the current render finishes first)."""
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+
+    def wait_shown(self, seq: int | None = None, timeout: float = 10.0) -> bool:
+        """Block until the design with sequence ``seq`` (default: latest) is on screen."""
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            target = self._seq if seq is None else seq
+            while self._shown_seq < target or self._rendering:
+                left = deadline - time.monotonic()
+                if left <= 0 or self._closed:
+                    return self._shown_seq >= target
+                self._cond.wait(left)
+            return True
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while not self._closed and self._shown_seq == self._seq:
+                    self._cond.wait()
+                if self._closed:
+                    return
+                design, seq, previous = self._design, self._seq, self._shown
+                self._rendering = True
+                self._rendering_seq = seq
+            started = time.perf_counter()
+            try:
+                if design != previous:
+                    self._render(design, previous)
+            except BaseException as exc:  # never let a render kill the worker
+                if self._on_error is not None:
+                    try:
+                        self._on_error(exc)
+                    except Exception:
+                        traceback.print_exc()
+                else:
+                    traceback.print_exc()
+            elapsed = time.perf_counter() - started
+            with self._cond:
+                self._shown, self._shown_seq = design, seq
+                self._rendering = False
+                self.renders += 1
+                self.records.append(RenderRecord(seq=seq, seconds=elapsed))
+                self._cond.notify_all()
