@@ -235,15 +235,16 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
     body0 = x[: dk.N_BODY].copy()
     pinv = np.array(controller.pinv, dtype=float)
     cog_model = np.array(controller.cog_model_m, dtype=float)
+    args = (ref, dist, controller.disturbance_known, controller.mode_id, dt_s, kg, pinv,
+            cog_model, fixed_base, body0, record_every, rec_x, rec_w, rec_wc, rec_sat, rec_cog,
+            stats, *plant.kernel_args)
+    _loop(x, cs, 0, 0, n_steps, *args)  # load/compile the kernel outside the timing
     status, k_done = STATUS_OK, 0
     start = time.perf_counter()
     k = 0
     while k <= n_steps:
         k1 = min(k + chunk_steps, n_steps + 1)
-        status, k_done = _loop(
-            x, cs, k, k1, n_steps, ref, dist, controller.disturbance_known, controller.mode_id,
-            dt_s, kg, pinv, cog_model, fixed_base, body0, record_every,
-            rec_x, rec_w, rec_wc, rec_sat, rec_cog, stats, *plant.kernel_args)
+        status, k_done = _loop(x, cs, k, k1, n_steps, *args)
         if progress is not None:
             progress(min(k_done, n_steps) / n_steps)
         if status != STATUS_OK:

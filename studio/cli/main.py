@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from studio import __version__
 from studio.design import DesignError
 
-COMMANDS: tuple[str, ...] = ("presets", "report", "serve", "export")
+COMMANDS: tuple[str, ...] = ("presets", "report", "serve", "export", "simulate")
 """Sub-command modules under :mod:`studio.cli`, in ``--help`` order."""
 
 

@@ -1,0 +1,139 @@
+"""Scenario outputs as text: the CSV time series, the JSON summary and the HTML plots.
+
+Nothing here touches the disk (the CLI writes the files atomically). The plots are
+the seed's Fig 6.12 (position and attitude against the reference), Fig 6.13 (rotor
+speeds with the limits 0 and ω_max) and Fig 6.14 (the rotor wrench), plus the CoG
+estimate when the MRAC estimator ran — one self-contained interactive plotly page.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import json
+from typing import Any
+
+import numpy as np
+
+from studio.scenarios.base import ScenarioResult
+from studio.simulate import SimResult
+
+
+def csv_columns(rotor_count: int) -> list[str]:
+    """``t, x, y, z, roll, pitch, yaw, vx, vy, vz, p, q, r, omega_1 … omega_n, Fx … Mz``."""
+    return (["t", "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r"]
+            + [f"omega_{i}" for i in range(1, rotor_count + 1)]
+            + ["Fx", "Fy", "Fz", "Mx", "My", "Mz"])
+
+
+def csv_table(sim: SimResult) -> np.ndarray:
+    """(M, 19 + n) the CSV's numbers (SI units, radians; wrench = A·(Ω∘Ω), body frame)."""
+    s = sim.states
+    return np.column_stack([sim.t, s[:, 0:3], sim.euler, s[:, 3:6], s[:, 10:13], s[:, 13:],
+                            sim.wrench])
+
+
+def csv_text(sim: SimResult) -> str:
+    """The CSV (header line, then one row per sample)."""
+    buf = io.StringIO()
+    table = csv_table(sim)
+    buf.write(",".join(csv_columns(sim.rotor_speeds.shape[1])) + "\n")
+    np.savetxt(buf, table, delimiter=",", fmt="%.10g")
+    return buf.getvalue()
+
+
+def summary_json(result: ScenarioResult) -> str:
+    """The JSON summary (pretty-printed)."""
+    return json.dumps(result.summary, indent=2, sort_keys=False) + "\n"
+
+
+def _figures(result: ScenarioResult) -> list[Any]:
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    sim = result.sim
+    t = sim.t
+    ref = sim.reference
+    figs = []
+    pose = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08,
+                         subplot_titles=("Position (m)", "Attitude (rad)"))
+    colours = ("#1f77b4", "#d62728", "#2ca02c")
+    for k, name in enumerate("xyz"):
+        pose.add_trace(go.Scatter(x=t, y=sim.states[:, k], name=name,
+                                  line={"color": colours[k]}), row=1, col=1)
+        pose.add_trace(go.Scatter(x=t, y=ref.position[:, k], name=f"{name} ref",
+                                  line={"color": colours[k], "dash": "dash"}), row=1, col=1)
+    for k, name in enumerate(("roll", "pitch", "yaw")):
+        pose.add_trace(go.Scatter(x=t, y=sim.euler[:, k], name=name,
+                                  line={"color": colours[k]}), row=2, col=1)
+        pose.add_trace(go.Scatter(x=t, y=ref.euler[:, k], name=f"{name} ref",
+                                  line={"color": colours[k], "dash": "dot"}), row=2, col=1)
+    pose.update_layout(title="Pose and reference (seed Fig 6.12)", height=650)
+    pose.update_xaxes(title_text="t (s)", row=2, col=1)
+    figs.append(pose)
+
+    rot = go.Figure()
+    for i in range(sim.rotor_speeds.shape[1]):
+        rot.add_trace(go.Scatter(x=t, y=sim.rotor_speeds[:, i], name=f"ω{i + 1}"))
+    for level, label in ((0.0, "0"), (sim.max_speed_rad_s, "ω_max")):
+        rot.add_hline(y=level, line={"color": "black", "dash": "dash"},
+                      annotation_text=label, annotation_position="top left")
+    rot.update_layout(title="Rotor speeds with limits (seed Fig 6.13)", xaxis_title="t (s)",
+                      yaxis_title="ω (rad/s)", height=420)
+    figs.append(rot)
+
+    wr = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08,
+                       subplot_titles=("Rotor force, body frame (N)",
+                                       "Rotor torque, body frame (N·m)"))
+    for k, name in enumerate(("Fx", "Fy", "Fz")):
+        wr.add_trace(go.Scatter(x=t, y=sim.wrench[:, k], name=name), row=1, col=1)
+    for k, name in enumerate(("Mx", "My", "Mz")):
+        wr.add_trace(go.Scatter(x=t, y=sim.wrench[:, 3 + k], name=name), row=2, col=1)
+    wr.update_layout(title="Control effort: rotor wrench A·(ω∘ω) (seed Fig 6.14)", height=600)
+    wr.update_xaxes(title_text="t (s)", row=2, col=1)
+    figs.append(wr)
+
+    if "true_cog_offset_m" in result.summary:
+        truth = result.summary["true_cog_offset_m"]
+        cog = go.Figure()
+        for k, name in enumerate("xyz"):
+            cog.add_trace(go.Scatter(x=t, y=sim.cog_estimate[:, k], name=f"P̂_C,{name}",
+                                     line={"color": colours[k]}))
+            cog.add_hline(y=truth[k], line={"color": colours[k], "dash": "dash"})
+        cog.update_layout(title="CoG offset estimate vs truth (seed Fig 7.7)",
+                          xaxis_title="t (s)", yaxis_title="m", height=420)
+        figs.append(cog)
+    return figs
+
+
+def _summary_rows(summary: dict[str, Any]) -> str:
+    rows = []
+    for key, value in summary.items():
+        if isinstance(value, float):
+            shown = f"{value:.6g}"
+        elif isinstance(value, list):
+            shown = ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value)
+        else:
+            shown = str(value)
+        rows.append(f"<tr><th>{html.escape(key)}</th><td>{html.escape(shown)}</td></tr>")
+    return "\n".join(rows)
+
+
+def plots_html(result: ScenarioResult) -> str:
+    """One self-contained HTML page (plotly.js inlined) with the scenario's plots."""
+    figs = _figures(result)
+    parts = [fig.to_html(full_html=False, include_plotlyjs=(i == 0))
+             for i, fig in enumerate(figs)]
+    verdict = "PASSED" if result.passed else "FAILED"
+    title = f"{result.name} — {result.design.name}"
+    return (
+        "<!DOCTYPE html>\n<html><head><meta charset='utf-8'>"
+        f"<title>{html.escape(title)}</title>"
+        "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse}"
+        "th,td{border:1px solid #ccc;padding:2px 8px;text-align:left;font-size:13px}</style>"
+        f"</head><body><h1>{html.escape(title)}: {verdict}</h1>"
+        f"<p>{html.escape(result.criterion)}</p>"
+        + (f"<p><b>{html.escape(result.sim.failure)}</b></p>" if result.sim.failure else "")
+        + "".join(parts)
+        + f"<h2>Summary</h2><table>{_summary_rows(result.summary)}</table></body></html>\n"
+    )
