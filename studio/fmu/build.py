@@ -23,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from studio.design import Design, validate
+from studio.fmu.documentation import documentation_html
 from studio.fmu.layout import Layout, layout
 from studio.fmu.model_description import (
     C_SOURCES,
@@ -248,6 +249,7 @@ def build_fmu(design: Design, *, progress: Progress | None = None) -> BuiltFmu:
                                                              guid=guid),
                f"binaries/{platform}/{identifier}{ext}": binary}
     entries.update({f"sources/{name}": content for name, content in sources.items()})
+    entries["documentation/index.html"] = documentation_html(design, lay, identifier=identifier)
     say("packaging the FMU")
     return BuiltFmu(data=_zip(entries), model_identifier=identifier, guid=guid,
                     platform=platform, compiler=_compiler_version(cc), layout=lay)

@@ -31,6 +31,10 @@ def test_archive_layout(prototype_fmu: FmuExport) -> None:
     assert "binaries/linux64/prototype.so" in names
     for src in (*C_SOURCES, "plant.h", "config.h", "start_values.h"):
         assert f"sources/{src}" in names
+    doc = zipfile.ZipFile(io.BytesIO(prototype_fmu.data)).read("documentation/index.html").decode()
+    for var in prototype_fmu.built.layout.variables:
+        if var.causality != "local":
+            assert f"<code>{var.name}</code>" in doc
     assert not any("\\" in n or n.startswith("/") for n in names)
 
 
