@@ -101,3 +101,43 @@ def test_failed_validation_writes_nothing(prototype: Design, tmp_path: Path,
     assert list(tmp_path.iterdir()) == []
     err = capsys.readouterr().err
     assert "studio fmu: compiling" in err and "studio fmu: validating: hover" in err
+
+
+def test_cli_writes_the_fmu(prototype_fmu: FmuExport, tmp_path: Path,
+                            capsys: pytest.CaptureFixture[str]) -> None:
+    from studio.cli.main import main
+
+    assert main(["export", "prototype", "--format", "fmu", "--out", str(tmp_path)]) == 0
+    (folder,) = tmp_path.iterdir()
+    assert (folder / "prototype.fmu").read_bytes() == prototype_fmu.data
+    assert "fmu" in capsys.readouterr().out
+
+
+def test_cli_without_compiler_explains_and_writes_nothing(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    from studio.cli.main import main
+    from studio.design import dumps, load
+
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(fmu_build.shutil, "which", lambda _name: None)
+    design_file = tmp_path / "other.toml"
+    design_file.write_text(dumps(with_changes(load("prototype"), None, name="cli-no-cc")))
+    out = tmp_path / "out"
+    assert main(["export", str(design_file), "--format", "fmu", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "apt-get install gcc" in err and "nothing was written" in err
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_cli_invalid_design_file_exit_2(tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    from studio.cli.main import main
+    from studio.design import dumps, load
+
+    text = dumps(load("prototype")).replace("mass_kg = 3.188", "mass_kg = -3.0")
+    assert "mass_kg = -3.0" in text
+    design_file = tmp_path / "bad.toml"
+    design_file.write_text(text)
+    assert main(["export", str(design_file), "--format", "fmu", "--out", str(tmp_path)]) == 2
+    assert "body.mass_kg" in capsys.readouterr().err
