@@ -92,14 +92,19 @@ def export_fmu(design: Design, *, progress: Progress | None = None) -> FmuExport
 
 
 def fmu_format(design: Design) -> ExportResult:
-    """The registered ``fmu`` exporter: ``{<design-name>.fmu: bytes}`` and the report."""
+    """The registered ``fmu`` exporter: ``{<design-name>.fmu: bytes}`` and the report.
+
+    :class:`FmuError` becomes :class:`~studio.exports.bundle.ExportError` with ``check``
+    ``fmu.<step>``; no compiler or a design that cannot hover is a refusal (CLI exit 2), a
+    failed compile or validation a failure (exit 1). Progress goes to stderr.
+    """
     from studio.exports.bundle import ExportError, ExportResult
 
     try:
         fmu = export_fmu(design, progress=stderr_progress())
     except FmuError as exc:
         raise ExportError(exc.message, check=f"fmu.{exc.check}", details=exc.details,
-                          refused=exc.check == "hover") from exc
+                          refused=exc.check in ("compiler", "hover")) from exc
     return ExportResult(files={fmu.filename: fmu.data}, report=fmu.report)
 
 

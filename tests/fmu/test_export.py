@@ -55,7 +55,7 @@ def test_no_compiler_says_how_to_install_one(prototype: Design,
     with pytest.raises(ExportError) as exported:
         fmu_format(uncached)
     assert "apt-get install gcc" in exported.value.message
-    assert exported.value.check == "fmu.compiler"
+    assert exported.value.check == "fmu.compiler" and exported.value.refused
 
 
 def test_compiler_failure_is_reported(prototype: Design, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -124,7 +124,7 @@ def test_cli_without_compiler_explains_and_writes_nothing(
     design_file = tmp_path / "other.toml"
     design_file.write_text(dumps(with_changes(load("prototype"), None, name="cli-no-cc")))
     out = tmp_path / "out"
-    assert main(["export", str(design_file), "--format", "fmu", "--out", str(out)]) == 1
+    assert main(["export", str(design_file), "--format", "fmu", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "apt-get install gcc" in err and "nothing was written" in err
     assert not out.exists() or list(out.iterdir()) == []
