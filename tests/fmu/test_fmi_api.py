@@ -84,6 +84,10 @@ def test_unusable_parameter_is_refused_at_initialisation(
         simulate_fmu(prototype_dir, fmi_type="CoSimulation", stop_time=0.1,
                      start_values={"time_constant": 0.0})
     assert "time_constant must be > 0" in capsys.readouterr().out
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        simulate_fmu(prototype_dir, fmi_type="CoSimulation", stop_time=0.1,
+                     start_values={"rotor_3_axis_y": float("nan")})
+    assert "parameter rotor_3_axis_y is not finite" in capsys.readouterr().out
 
 
 def test_wrong_guid_is_refused(prototype_fmu: FmuExport, prototype_dir: str,

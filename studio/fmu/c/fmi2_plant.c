@@ -91,9 +91,7 @@ static int load_params(Instance *c) {
     }
     for (k = 0; k < VR_CMD; ++k) {
         if (!isfinite(r[k])) {
-            char vr[32];
-            snprintf(vr, sizeof vr, "%d", k);
-            fail(c, "the parameter with value reference %s is not finite", vr);
+            fail(c, "parameter %s is not finite", VARIABLE_NAMES[k]);
             return 0;
         }
     }
