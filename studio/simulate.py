@@ -191,7 +191,8 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
     ``reference(t)`` gives the reference on the time grid (default: hold the origin);
     ``disturbance(t)`` gives (N, 6) [F_w inertial, τ_w body] (default none);
     ``controller`` defaults to :meth:`ControllerConfig.for_design`; ``plant`` to the
-    design's; ``x0`` to hovering at the origin with the plant's hover speeds.
+    design's; ``x0`` to hovering at the reference's first pose with the plant's hover
+    speeds (level, at the reference yaw, unless the mode tracks roll and pitch).
     ``fixed_base`` clamps the body (a force/torque-sensor bench: only the rotors move).
     ``progress(fraction)`` is called after each chunk.
     """
@@ -220,6 +221,9 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
                 [0, 0, plant.mass_kg * plant.gravity_m_s2, 0, 0, 0]), 0, None))
         x0 = initial_state(plant, position_m=ref[0, 0:3], rotor_speeds_rad_s=h)
         x0[6:10] = ref[0, 9:13]
+        if controller.mode != "backstepping":  # roll/pitch are not tracked: start level
+            yaw = ref_obj.euler[0, 2]
+            x0[6:10] = [np.cos(0.5 * yaw), 0.0, 0.0, np.sin(0.5 * yaw)]
     x = np.array(x0, dtype=float)
     if x.shape != (plant.state_size,):
         raise ValueError(f"x0 must have {plant.state_size} entries, got {x.shape}")

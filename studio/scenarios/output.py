@@ -103,6 +103,9 @@ def _figures(result: ScenarioResult) -> list[Any]:
         cog.update_layout(title="CoG offset estimate vs truth (seed Fig 7.7)",
                           xaxis_title="t (s)", yaxis_title="m", height=420)
         figs.append(cog)
+    extra = getattr(result, "extra_figures", None)  # scenarios may add their own figures
+    if callable(extra):
+        figs.extend(extra())
     return figs
 
 
