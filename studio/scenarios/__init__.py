@@ -59,3 +59,5 @@ def run_scenario(design: Design, name: str, *, duration_s: float | None = None,
 
 __all__ = ["SCENARIOS", "Scenario", "ScenarioError", "ScenarioResult", "run_scenario",
            "scenario_names"]
+
+from studio.manipulator import scenario as _arm_reaction  # noqa: E402, F401 (adds "arm-reaction")
