@@ -19,6 +19,7 @@ the origin along ``a``).
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -244,13 +245,14 @@ def order_facets(vertices: Mat, normals: Mat, offsets: Mat, tol: float
     keep = np.flatnonzero(count >= 3)
     nrm, t, cnt = normals[keep], tight[keep], count[keep]
     centre = (t @ vertices) / cnt[:, None]
-    # in-plane frame (u, v = n × u), same length: atan2 needs no normalisation
-    u = np.where(np.abs(nrm[:, :1]) < 0.9, _EX, _EY)
-    u = u - np.einsum("ij,ij->i", u, nrm)[:, None] * nrm
+    # in-plane frame u ⊥ n, v = n × u (same length, so atan2 needs no normalisation)
+    u = cross3(nrm, np.where(np.abs(nrm[:, :1]) < 0.9, _EX, _EY))
     v = cross3(nrm, u)
-    x = u @ vertices.T - np.einsum("ij,ij->i", u, centre)[:, None]
-    y = v @ vertices.T - np.einsum("ij,ij->i", v, centre)[:, None]
-    order = np.argsort(np.where(t, np.arctan2(y, x), np.inf), axis=1).tolist()
+    rel = np.concatenate([u, v]) @ vertices.T  # (2f, k)
+    rel -= np.concatenate([np.einsum("ij,ij->i", u, centre), np.einsum("ij,ij->i", v, centre)]
+                          )[:, None]
+    f = nrm.shape[0]
+    order = np.argsort(np.where(t, np.arctan2(rel[f:], rel[:f]), np.inf), axis=1).tolist()
     facets = tuple(tuple(row[:c]) for row, c in zip(order, cnt.tolist(), strict=True))
     return keep, facets
 
@@ -262,42 +264,90 @@ _EY = np.array([[0.0, 1.0, 0.0]])
 # ----------------------------------------------------------------- H-polytopes
 
 
-def polygon_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str],
-                            hints: tuple[Any, ...] = ()) -> Polygon | None:
-    """The bounded polygon ``{x : a·x + c ≤ 0}``; None when empty, flat or unbounded."""
-    h = normalise_halfspaces(halfspaces)
-    if h is None or h.shape[0] < 3 or not _bounded_2d(h[:, :2]):
-        return None
-    tol = RTOL * max(1.0, float(np.max(np.abs(h[:, 2]))))
-    x0 = interior_point(h, hints=hints, tol=tol)
-    if x0 is None:
-        return None
-    pts = _vertices(h, x0, tol)
-    if pts is None or pts.shape[0] < 3:
-        return None
-    centre = pts.mean(axis=0)
-    pts = pts[np.argsort(np.arctan2(pts[:, 1] - centre[1], pts[:, 0] - centre[0]))]
-    tight = np.abs(pts @ h[:, :2].T + h[:, 2]) <= 10 * tol  # (k, m)
-    edge = np.argmax(tight & np.roll(tight, -1, axis=0), axis=1)
-    return Polygon(vertices=_frozen(pts), halfspaces=_frozen(h[edge]), axes=axes)
+def polygon_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str]) -> Polygon | None:
+    """The bounded polygon ``{x : a·x + c ≤ 0}``; None when empty, a point or a segment,
+    or unbounded.
 
+    Sort-by-angle half-plane intersection (exact, no LP, no hull): for the few constraints
+    of the seed's polygons plain floats beat array calls.
+    """
+    lines = []
+    for a, b, c in np.asarray(halfspaces, dtype=float).tolist():
+        norm = math.hypot(a, b)
+        if norm == 0.0:
+            if c > 0:
+                return None
+            continue
+        lines.append((math.atan2(b, a), a / norm, b / norm, c / norm))
+    if len(lines) < 3:
+        return None
+    tol = RTOL * max(1.0, max(abs(line[3]) for line in lines))
+    lines.sort()
+    unique: list[tuple[float, float, float, float]] = []
+    for line in lines:  # parallel, same direction: keep the tighter (larger c)
+        if unique and line[0] - unique[-1][0] < 1e-12:
+            if line[3] > unique[-1][3]:
+                unique[-1] = line
+        else:
+            unique.append(line)
+    if len(unique) >= 2 and unique[0][0] + 2 * math.pi - unique[-1][0] < 1e-12:
+        last = unique.pop()
+        if last[3] > unique[0][3]:
+            unique[0] = last
+    angles = [u[0] for u in unique]
+    gaps = [q - p for p, q in itertools.pairwise(angles)]
+    if len(unique) < 3 or max([*gaps, angles[0] + 2 * math.pi - angles[-1]]) >= math.pi - 1e-12:
+        return None  # the normals do not surround the origin: unbounded
 
-def _bounded_2d(normals: Mat) -> bool:
-    ang = np.sort(np.arctan2(normals[:, 1], normals[:, 0]))
-    gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi])
-    return bool(np.max(gaps) < np.pi - 1e-12)
+    def meet(p: tuple[float, ...], q: tuple[float, ...]) -> tuple[float, float] | None:
+        det = p[1] * q[2] - p[2] * q[1]
+        if abs(det) < 1e-14:
+            return None
+        return ((p[2] * q[3] - q[2] * p[3]) / det, (q[1] * p[3] - p[1] * q[3]) / det)
+
+    def outside(pt: tuple[float, float] | None, line: tuple[float, ...]) -> bool:
+        return pt is None or line[1] * pt[0] + line[2] * pt[1] + line[3] >= -tol
+
+    dq: list[tuple[float, float, float, float]] = []
+    for line in unique:
+        while len(dq) >= 2 and outside(meet(dq[-2], dq[-1]), line):
+            dq.pop()
+        while len(dq) >= 2 and outside(meet(dq[0], dq[1]), line):
+            dq.pop(0)
+        dq.append(line)
+    while len(dq) >= 3 and outside(meet(dq[-2], dq[-1]), dq[0]):
+        dq.pop()
+    while len(dq) >= 3 and outside(meet(dq[0], dq[1]), dq[-1]):
+        dq.pop(0)
+    if len(dq) < 3:
+        return None
+    verts = [meet(dq[k - 1], dq[k]) for k in range(len(dq))]  # edge k starts at verts[k]
+    if any(v is None for v in verts):
+        return None
+    pts = np.array(verts)
+    full = np.array([line[1:] for line in unique])
+    if np.any(pts @ full[:, :2].T + full[:, 2] > 10 * tol):
+        return None  # empty: the kept lines meet outside the others
+    x, y = pts[:, 0], pts[:, 1]
+    if 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) <= tol * tol:
+        return None
+    h = np.array([line[1:] for line in dq])
+    return Polygon(vertices=_frozen(pts), halfspaces=_frozen(h), axes=axes)
 
 
 def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], units: str = "",
                              hints: tuple[Any, ...] = ()) -> Polytope | None:
     """The bounded polytope ``{x : a·x + c ≤ 0}`` in 3-D; None when empty, flat or unbounded.
 
-    ``hints`` are candidate interior points tried before the Chebyshev LP.
+    ``hints`` are candidate interior points (or callables returning one) tried before the
+    Chebyshev LP. Vertices by scipy's ``HalfspaceIntersection``; facets are the half-spaces
+    tight at three or more vertices, each with its vertices in order.
     """
-    h = normalise_halfspaces(halfspaces)
+    raw = np.asarray(halfspaces, dtype=float)
+    h = normalise_halfspaces(raw)
     if h is None or h.shape[0] < 4:
         return None
-    tol = RTOL * max(1.0, float(np.max(np.abs(h[:, 3]))))
+    tol = RTOL * max(1.0, float(np.abs(h[:, 3]).max()))
     x0 = interior_point(h, hints=hints, tol=tol)
     if x0 is None:
         return None
@@ -306,9 +356,10 @@ def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], uni
         return None
     keep, facets = order_facets(pts, h[:, :3], -h[:, 3], 10 * tol)
     hk = h[keep]
-    exact = unique_rows(hk, tol)  # grid de-duplication may leave a twin of a facet
-    if exact.size < hk.shape[0]:
-        hk, facets = hk[exact], tuple(facets[i] for i in exact)
+    if raw.shape[0] > 48:  # de-duplicated on a grid: a twin of a facet may remain
+        exact = unique_rows(hk, tol)
+        if exact.size < hk.shape[0]:
+            hk, facets = hk[exact], tuple(facets[i] for i in exact)
     if len(facets) < 4:
         return None
     return Polytope(vertices=_frozen(pts), facets=facets, halfspaces=_frozen(hk),
@@ -370,6 +421,30 @@ def hyperplane_normals(generators: Mat) -> Mat:
     return normals
 
 
+def _facet_planes(g: Mat) -> tuple[Mat, Mat]:
+    """Distinct facet planes of the zonotope of the (d, n) generators ``g`` (one unit normal
+    per plane, either orientation) and the projections normals·g (K, n)."""
+    d = g.shape[0]
+    if d == 1:
+        unit = np.ones((1, 1))
+        return unit, unit @ g
+    raw = hyperplane_normals(g)
+    norm = np.sqrt(np.einsum("ij,ij->i", raw, raw))
+    ok = norm > RTOL * float(norm.max(initial=0.0))
+    if not np.any(ok):
+        raise ValueError(f"generators of rank < {d}: the zonotope is not full-dimensional")
+    unit = raw[ok] / norm[ok, None]
+    if unit.shape[0] <= 256:  # duplicates up to sign, pairwise
+        same = np.abs(unit @ unit.T) > 1.0 - 1e-12
+        if same.sum() > unit.shape[0]:  # some plane found twice: keep its first normal
+            unit = unit[~np.triu(same, 1).any(axis=0)]
+    else:  # canonical orientation, then a grid (a rare surviving twin is harmless)
+        lead = np.argmax(np.abs(unit) > 1e-6, axis=1)
+        unit *= np.sign(unit[np.arange(unit.shape[0]), lead])[:, None]
+        unit = unit[unique_rows_grid(unit, 1e-9)]
+    return unit, unit @ g
+
+
 def zonotope_halfspaces(generators: Any, centre: Any) -> tuple[Mat, Mat]:
     """Exact facets of the full-dimensional zonotope ``{centre + G·t : −½ ≤ t_i ≤ ½}``.
 
@@ -378,94 +453,104 @@ def zonotope_halfspaces(generators: Any, centre: Any) -> tuple[Mat, Mat]:
     duplicate planes removed). Raises ValueError when G does not have rank d.
     """
     g = np.asarray(generators, dtype=float)
-    c = np.asarray(centre, dtype=float)
-    d = g.shape[0]
-    raw = hyperplane_normals(g)
-    col = np.linalg.norm(g, axis=0)
-    combos = _combinations(g.shape[1], d - 1)
-    bound = np.prod(col[combos], axis=1) if d > 1 else np.ones(1)
-    norm = np.linalg.norm(raw, axis=1)
-    ok = norm > RTOL * np.maximum(bound, 1e-300)
-    if not np.any(ok):
-        raise ValueError(f"generators of rank < {d}: the zonotope is not full-dimensional")
-    unit = raw[ok] / norm[ok, None]
-    # canonical orientation (first clearly non-zero component positive) before de-duplication
-    lead = np.argmax(np.abs(unit) > 1e-6, axis=1)
-    unit *= np.sign(unit[np.arange(unit.shape[0]), lead])[:, None]
-    unit = unit[unique_rows(unit, 1e-9) if d <= 3 else unique_rows_grid(unit, 1e-9)]
-    normals = np.concatenate([unit, -unit])
-    support = 0.5 * np.abs(normals @ g).sum(axis=1)
-    return normals, normals @ c + support
+    unit, proj = _facet_planes(g)
+    support = 0.5 * np.abs(proj).sum(axis=1)
+    mid = unit @ np.asarray(centre, dtype=float)
+    return np.concatenate([unit, -unit]), np.concatenate([mid + support, support - mid])
 
 
 def merge_parallel(generators: Mat) -> Mat:
     """(d, p) generators with parallel (or anti-parallel) columns summed and zeros dropped:
     the same zonotope (the segments are centred)."""
     g = np.asarray(generators, dtype=float)
-    col = np.linalg.norm(g, axis=0)
-    nz = col > RTOL * max(float(col.max(initial=0.0)), 1e-300)
-    g, col = g[:, nz], col[nz]
+    col = np.sqrt(np.einsum("ij,ij->j", g, g))
+    nz = col > RTOL * float(col.max(initial=0.0))
+    if not nz.all():
+        g, col = g[:, nz], col[nz]
     unit = g / col
     parallel = np.abs(unit.T @ unit) > 1.0 - 1e-12
     rep = np.argmax(parallel, axis=0)  # first parallel column (itself at the latest)
+    if np.array_equal(rep, np.arange(rep.size)):
+        return g
     keep, label = np.unique(rep, return_inverse=True)
     return unit[:, keep] * np.bincount(label, weights=col)
+
+
+@lru_cache(maxsize=16)
+def _powers(p: int) -> Mat:
+    """(p,) 2^k as floats (exact): sign vector → integer key."""
+    return _frozen(np.ldexp(1.0, np.arange(p)))
+
+
+_CORNER_A = np.array([0, 1, 1, 0])
+_CORNER_B = np.array([0, 0, 1, 1])
 
 
 def zonotope3(generators: Any, centre: Any, *, axes: tuple[str, str, str],
               units: str) -> Polytope:
     """The 3-D zonotope ``{centre + G·t : −½ ≤ t ≤ ½}`` with exact vertices, ordered facets
     and half-spaces (combinatorial, no hull computation). Degenerate ranks give the flat
-    polygon, segment or point."""
+    polygon, segment or point.
+
+    Every vertex is ``c + G·σ/2`` for a sign vector σ; the face with outward normal n has
+    σ_k = sign(n·g_k) off the plane and runs through the zonogon of the in-plane generators.
+    """
     g = merge_parallel(np.asarray(generators, dtype=float))
     c = np.asarray(centre, dtype=float)
     try:
-        normals, offsets = zonotope_halfspaces(g, c)
+        unit, proj = _facet_planes(g)
     except ValueError:
         scale = float(np.abs(g).max(initial=0.0))
         rank = int(np.linalg.matrix_rank(g, tol=RTOL * scale)) if scale > 0 else 0
         return _flat_zonotope(g, c, rank, axes=axes, units=units)
     p = g.shape[1]
-    proj = normals @ g  # (m, p)
-    tight = np.abs(proj) <= 1e-9 * np.linalg.norm(g, axis=0)
-    sig = np.where(tight, 0, np.sign(proj)).astype(np.int8)
+    pw = _powers(p)
+    normals = np.concatenate([unit, -unit])
+    proj = np.concatenate([proj, -proj])  # (m, p)
+    tight = np.abs(proj) <= 1e-9 * np.sqrt(np.einsum("ij,ij->j", g, g))
+    sig = np.sign(proj)
+    sig[tight] = 0.0
+    offsets = normals @ c + np.abs(proj).sum(axis=1) * 0.5
     count = tight.sum(axis=1)
-    signs: list[NDArray[np.int8]] = []
-    sizes: list[int] = []
     generic = np.flatnonzero(count == 2)
-    if generic.size:
-        ij = np.nonzero(tight[generic])[1].reshape(-1, 2)
-        gi, gj = g[:, ij[:, 0]].T, g[:, ij[:, 1]].T
-        ccw = np.einsum("kj,kj->k", cross3(gi, gj), normals[generic]) > 0
-        pattern = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=np.int8)
-        pat = np.where(ccw[:, None, None], pattern, pattern[::-1])  # (Kg, 4, 2)
-        s = np.repeat(sig[generic][:, None, :], 4, axis=1)
-        rows, corner = np.arange(generic.size)[:, None], np.arange(4)[None, :]
-        s[rows, corner, ij[:, :1]] = pat[:, :, 0]
-        s[rows, corner, ij[:, 1:]] = pat[:, :, 1]
-        signs.append(s.reshape(-1, p))
-        sizes += [4] * generic.size
-    order = list(generic)
-    for f in np.flatnonzero(count > 2):
-        signs.append(_zonogon_signs(g, normals[f], sig[f], np.flatnonzero(tight[f])))
-        sizes.append(signs[-1].shape[0])
-        order.append(int(f))
-    allsig = np.concatenate(signs)
-    keys = ((allsig > 0).astype(np.int64) << np.arange(p, dtype=np.int64)).sum(axis=1)
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    vertices = c + 0.5 * (allsig[first].astype(float) @ g.T)
-    bounds = np.cumsum([0, *sizes])
-    ng = 4 * generic.size
-    facets = tuple(map(tuple, inverse[:ng].reshape(-1, 4).tolist())) + tuple(
-        tuple(inverse[bounds[i]:bounds[i + 1]].tolist()) for i in range(generic.size, len(sizes)))
-    idx = np.asarray(order, dtype=np.intp)
+    ij = np.nonzero(tight[generic])[1].reshape(-1, 2)
+    i, j = ij[:, 0], ij[:, 1]
+    s = sig[generic]
+    gi, gj = g[:, i].T, g[:, j].T
+    ccw = (np.einsum("kj,kj->k", cross3(gi, gj), normals[generic]) > 0)[:, None]
+    ca = np.where(ccw, _CORNER_A, _CORNER_A[::-1])  # (Kg, 4): corner order around the face
+    cb = np.where(ccw, _CORNER_B, _CORNER_B[::-1])
+    keys = [(np.maximum(s, 0.0) @ pw)[:, None] + ca * pw[i][:, None] + cb * pw[j][:, None]]
+    base = c + 0.5 * (s @ g.T)
+    pos = [base[:, None, :] + (ca[:, :, None] - 0.5) * gi[:, None, :]
+           + (cb[:, :, None] - 0.5) * gj[:, None, :]]
+    order = [generic]
+    for f in np.flatnonzero(count > 2):  # faces with ≥ 3 coplanar generators: zonogons
+        signs = _zonogon_signs(g, normals[f], sig[f], np.flatnonzero(tight[f]))
+        keys.append(np.maximum(signs, 0.0) @ pw)
+        pos.append(c + 0.5 * (signs @ g.T))
+        order.append(np.array([f]))
+    flat_keys = np.concatenate([k.ravel() for k in keys]).astype(np.intp)
+    flat_pos = np.concatenate([q.reshape(-1, 3) for q in pos])
+    # each sign vector (bit pattern) is one vertex: number them through a table of 2^p
+    present = np.zeros(1 << p, dtype=bool)
+    present[flat_keys] = True
+    first_of = np.empty(1 << p, dtype=np.intp)
+    first_of[flat_keys[::-1]] = np.arange(flat_keys.size - 1, -1, -1)
+    number = np.cumsum(present) - 1
+    inverse, first = number[flat_keys], first_of[present]
+    facets = tuple(map(tuple, inverse[:4 * generic.size].reshape(-1, 4).tolist()))
+    start = 4 * generic.size
+    for k in keys[1:]:
+        facets += (tuple(inverse[start:start + k.size].tolist()),)
+        start += k.size
+    idx = np.concatenate(order)
     halfspaces = np.column_stack([normals[idx], -offsets[idx]])
-    return Polytope(vertices=_frozen(vertices), facets=facets, halfspaces=_frozen(halfspaces),
-                    axes=axes, units=units, dimension=3)
+    return Polytope(vertices=_frozen(flat_pos[first]), facets=facets,
+                    halfspaces=_frozen(halfspaces), axes=axes, units=units, dimension=3)
 
 
-def _zonogon_signs(g: Mat, normal: Mat, sig: NDArray[np.int8], inplane: NDArray[np.intp]
-                   ) -> NDArray[np.int8]:
+def _zonogon_signs(g: Mat, normal: Mat, sig: Mat, inplane: NDArray[np.intp]) -> Mat:
     """Sign vectors of the vertices of the face with outward ``normal`` whose in-plane
     generators are ``inplane``, counter-clockwise seen from outside."""
     u = g[:, inplane[0]] / np.linalg.norm(g[:, inplane[0]])
@@ -473,7 +558,7 @@ def _zonogon_signs(g: Mat, normal: Mat, sig: NDArray[np.int8], inplane: NDArray[
     theta = np.arctan2(v @ g[:, inplane], u @ g[:, inplane])
     theta[0] = 0.0  # u is that generator (parallel ones were merged)
     flip = (theta < 0) | (theta >= np.pi)
-    orient = np.where(flip, -1, 1).astype(np.int8)
+    orient = np.where(flip, -1.0, 1.0)
     theta = np.where(flip, theta + np.pi, theta) % np.pi
     seq = inplane[np.argsort(theta, kind="stable")]
     state = sig.copy()
@@ -482,7 +567,7 @@ def _zonogon_signs(g: Mat, normal: Mat, sig: NDArray[np.int8], inplane: NDArray[
     for k in [*seq, *seq][:-1]:
         state[k] = -state[k]
         out.append(state.copy())
-    return np.array(out, dtype=np.int8)
+    return np.array(out)
 
 
 def _flat_zonotope(g: Mat, c: Mat, rank: int, *, axes: tuple[str, str, str],

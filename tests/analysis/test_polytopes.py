@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial import ConvexHull
 
 from studio.analysis.bases import nrotor_basis
+from studio.analysis.hull import polygon_from_halfspaces
 from studio.analysis.polytopes import attitude_polytope, attitude_slice, force_polygon
 from studio.design import load, with_changes
 
@@ -227,3 +229,36 @@ def test_mirror_symmetric_designs_give_mirror_symmetric_constraint_spaces(
     att = attitude_polytope(design)
     # mirroring y → −y flips roll and yaw effort and keeps pitch
     assert _same_point_set(att.vertices, att.vertices * [-1, 1, -1])
+
+
+# ------------------------------------------------- the half-plane intersection itself
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31), count=st.integers(3, 12), extra=st.integers(0, 6))
+def test_polygon_from_halfspaces_matches_scipy_on_random_polygons(
+        seed: int, count: int, extra: int) -> None:
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(count, 2)) + rng.normal(size=2)
+    hull = ConvexHull(pts, qhull_options="Qt")
+    eq = hull.equations
+    # add duplicates (scaled) and redundant far-away constraints
+    dup = eq[rng.integers(0, eq.shape[0], size=extra)] * rng.uniform(0.5, 3.0, size=(extra, 1))
+    far = np.column_stack([rng.normal(size=(extra, 2)), -np.full(extra, 50.0)])
+    far[:, :2] /= np.linalg.norm(far[:, :2], axis=1, keepdims=True)
+    halfspaces = np.vstack([eq, dup, far])[rng.permutation(eq.shape[0] + 2 * extra)]
+    poly = polygon_from_halfspaces(halfspaces, axes=("x", "y"))
+    assert poly is not None
+    ref = pts[hull.vertices]
+    assert _same_point_set(poly.vertices, ref, tol=1e-7)
+    assert _signed_area(poly.vertices) > 0 and poly.edges == ref.shape[0]
+
+
+def test_polygon_from_halfspaces_rejects_empty_unbounded_and_point_sets() -> None:
+    square = np.array([[1, 0, -1], [-1, 0, -1], [0, 1, -1], [0, -1, -1]], dtype=float)
+    assert polygon_from_halfspaces(square, axes=("x", "y")).edges == 4
+    empty = np.vstack([square, [[1, 0, 2]]])  # x ≤ −2 with |x| ≤ 1
+    assert polygon_from_halfspaces(empty, axes=("x", "y")) is None
+    assert polygon_from_halfspaces(square[[0, 2, 3]], axes=("x", "y")) is None  # open to −x
+    point = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], dtype=float)
+    assert polygon_from_halfspaces(point, axes=("x", "y")) is None

@@ -239,7 +239,9 @@ def test_margin_rejects_unknown_axes_and_signs() -> None:
 def random_designs(draw):
     n = draw(st.sampled_from([4, 6, 8, 10, 12]))
     if draw(st.booleans()):
-        design = tilted(n, tilt_deg=draw(st.floats(0.0, 60.0)),
+        # β = 0 exactly or clearly tilted: at β ≈ 0.001° "in range(A)" is a matter of the
+        # LP solver's tolerance rather than of the geometry
+        design = tilted(n, tilt_deg=draw(st.one_of(st.just(0.0), st.floats(1.0, 60.0))),
                         alpha_sign=draw(st.sampled_from([1, -1])),
                         spin_q1=draw(st.sampled_from([1, -1])))
     else:
