@@ -119,6 +119,8 @@ def test_margin_colours_run_yellow_to_blue() -> None:
     c = margin_colors(np.array([0.0, 0.25, 0.5, 0.9]))
     assert c[0].tolist() == [250, 210, 40] and c[1].tolist() == [40, 170, 90]
     assert c[2].tolist() == [40, 90, 200] and c[3].tolist() == c[2].tolist()
+    narrow = margin_colors(np.array([0.38, 0.40, 0.42]), 0.38, 0.42)
+    assert narrow[0].tolist() == [250, 210, 40] and narrow[2].tolist() == [40, 90, 200]
 
 
 def test_layers_split_feasible_and_infeasible() -> None:

@@ -36,18 +36,21 @@ NOTE = """\
 joint limits (§5.2, Fig 5.1–5.2): large dots are where the tool can be, small dots
 the composite centre of gravity of body + arm + payload in that configuration.
 Colour is the static-hover margin min(ω², ω_max² − ω²)/ω_max² of the rotor nearest
-a limit when the level airframe holds that CoG (Eq 2.22 through A⁺): yellow near a
-limit, green to blue with room to spare, **red: infeasible** (a rotor would
-saturate or reverse, or the airframe cannot make that wrench). The tool force is a
+a limit when the level airframe holds that CoG (Eq 2.22 through A⁺), from yellow
+(the smallest margin in this cloud) through green to blue (the largest; both
+printed above), **red: infeasible** (a rotor would saturate or reverse, or the
+airframe cannot make that wrench). The tool force is a
 constant load on the tool (body axes) for this cloud only — the region where the
 airframe can hold it. The base wrench is the iterative Newton–Euler reaction of
 the posed, still arm on the body (App. B).
 """
 
 
-def margin_colors(margin: NDArray[np.float64]) -> NDArray[np.uint8]:
-    """(N, 3) RGB of feasible margins in [0, 0.5]: yellow (0) → green → blue (0.5)."""
-    t = np.clip(np.asarray(margin, dtype=float) / 0.5, 0.0, 1.0)[:, None]
+def margin_colors(margin: NDArray[np.float64], low: float = 0.0,
+                  high: float = 0.5) -> NDArray[np.uint8]:
+    """(N, 3) RGB of feasible margins: yellow at ``low`` → green → blue at ``high``."""
+    span = max(high - low, 1e-9)
+    t = np.clip((np.asarray(margin, dtype=float) - low) / span, 0.0, 1.0)[:, None]
     stops = np.array([[250, 210, 40], [40, 170, 90], [40, 90, 200]], dtype=float)
     low = stops[0] + (stops[1] - stops[0]) * np.clip(2 * t, 0, 1)
     high = stops[1] + (stops[2] - stops[1]) * np.clip(2 * t - 1, 0, 1)
@@ -61,7 +64,11 @@ def cloud_layers(design: Design, *, tool_force_n: tuple[float, float, float] = (
 
     ws = workspace(design, samples=samples, tool_force_n=tool_force_n, seed=seed)
     ok = np.asarray(ws.feasible)
-    colors = margin_colors(ws.margin[ok])
+    good = ws.margin[ok]
+    # Colour over the feasible margins of this cloud (an absolute scale would paint a
+    # comfortable airframe one flat colour); the range is printed next to the plot.
+    low, high = (float(good.min()), float(good.max())) if good.size else (0.0, 0.5)
+    colors = margin_colors(good, low, high)
     return {
         "tool_ok": (ws.tool_positions[ok], colors),
         "tool_bad": (ws.tool_positions[~ok], INFEASIBLE_RGB),
@@ -69,6 +76,7 @@ def cloud_layers(design: Design, *, tool_force_n: tuple[float, float, float] = (
         "cog_bad": (ws.composite_cog[~ok], INFEASIBLE_RGB),
         "feasible_fraction": ws.feasible_fraction,
         "margin_range": (float(ws.margin.min()), float(ws.margin.max())),
+        "color_range": (low, high),
     }
 
 
@@ -216,10 +224,13 @@ class ManipulatorPanel:
                                  if count else np.zeros((1, 3), np.uint8))
         self._apply_visibility()
         lo, hi = layers["margin_range"]
+        c_lo, c_hi = layers["color_range"]
         self._status.content = (
             "<div style='padding:0 0.6em;font-size:0.8em'>"
             f"{SAMPLES:,} samples: <b>{layers['feasible_fraction']:.1%}</b> of the joint space can "
-            f"be held in level hover (margin {lo:+.3f} … {hi:+.3f}); "
+            f"be held in level hover (margin {lo:+.3f} … {hi:+.3f}). Colour: "
+            f"<span style='color:#b08800'>yellow</span> = margin {c_lo:.3f} → "
+            f"<span style='color:#2856c8'>blue</span> = {c_hi:.3f}; "
             "<span style='color:#dc1e1e'>red = infeasible</span>.</div>")
 
     def _apply_visibility(self) -> None:
