@@ -171,3 +171,13 @@ def test_broken_urdf_files_get_clear_messages(text: str, fragment: str) -> None:
     with pytest.raises(UrdfError) as info:
         arm_from_urdf(text)
     assert fragment.replace("'", "") in str(info.value).replace("'", ""), str(info.value)
+
+
+def test_cli_exports_the_urdf(tmp_path) -> None:
+    from studio.cli.main import main
+
+    assert main(["export", "prototype", "--format", "urdf", "--out", str(tmp_path)]) == 0
+    (folder,) = tmp_path.iterdir()
+    written = (folder / "urdf" / "prototype.urdf").read_text()
+    assert written == urdf_text(PROTO)
+    assert arm_from_urdf(folder / "urdf" / "prototype.urdf").mass_kg == pytest.approx(0.621)
