@@ -205,7 +205,7 @@ def coupled_flight(
     # Servos: computed-torque tracking in the body frame (PID with triple pole at −wn on
     # each joint, through the arm's own inverse dynamics on a still base), clipped to the
     # AX-12+ stall torque. The arm's control is not the subject (seed §6.3.2).
-    arm_fixed = build_model(arm, base="fixed", include_payload=False)
+    arm_fixed = build_model(arm, base="fixed")
     arm_data = arm_fixed.createData()
     wn = servo_bandwidth_rad_s
     kp, kd, ki = 3.0 * wn**2, 3.0 * wn, wn**3
@@ -223,7 +223,7 @@ def coupled_flight(
     from studio.manipulator.hover import hover_check
     from studio.manipulator.newton_euler import static_base_wrench
 
-    speeds = np.sqrt(np.clip(hover_check(design, static_base_wrench(arm, q_arm0, payload_kg=0.0))
+    speeds = np.sqrt(np.clip(hover_check(design, static_base_wrench(arm, q_arm0))
                              .squared_speeds, 0.0, wmax**2))
     v_pin = np.zeros(6 + nq)
     servo_int = np.zeros(nq)
@@ -257,7 +257,7 @@ def coupled_flight(
             body = BodyMotion(angular_velocity=v_pin[3:6], angular_acceleration=accel[3:6],
                               linear_acceleration=accel[:3] + np.cross(v_pin[3:6], v_pin[:3]),
                               gravity=g_body)
-            estimate = base_wrench(arm, qa, va, accel[6:], body=body, payload_kg=0.0,
+            estimate = base_wrench(arm, qa, va, accel[6:], body=body,
                                    point_mass=estimator == "point_mass")
             next_estimate = k + max(1, round(estimator_period_s / dt_s))
         known = {"none": np.zeros(6), "estimate": estimate, "true": truth}[feedforward]

@@ -93,3 +93,15 @@ def test_scenario_refuses_designs_without_an_arm(capsys: pytest.CaptureFixture) 
         run_scenario(PROTO, "arm-reaction", duration_s=1.0)
     assert main(["simulate", "hexa-x", "--scenario", "arm-reaction", "--no-plots"]) == 2
     assert "[manipulator]" in capsys.readouterr().err
+
+
+def test_payload_is_carried_by_truth_and_estimate() -> None:
+    from studio.design import with_changes
+
+    heavy = with_changes(PROTO, "manipulator", payload_kg=0.3)
+    run = coupled_flight(heavy, joint_target_rad=START, duration_s=0.2, move_start_s=0.05,
+                         move_duration_s=0.1)
+    static = static_base_wrench(heavy, START)
+    assert static[2] == pytest.approx(-(0.621 + 0.3) * GRAVITY_M_S2)
+    assert np.abs(run.true_reaction - static).max() < 2e-3
+    assert np.abs(run.estimated_reaction - static).max() < 2e-3
