@@ -86,7 +86,7 @@ def test_bad_file_lists_every_problem_with_exit_2_and_no_traceback(tmp_path) -> 
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert "airframe.rotor_count = 7: must be an even integer from 4 to 12" in proc.stderr
+    assert "airframe.rotor_count = 7: an even integer from 4 to 12" in proc.stderr
     assert "body.mass_kg = -1" in proc.stderr
     assert proc.stdout == ""
 
