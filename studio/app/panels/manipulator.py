@@ -214,15 +214,16 @@ class ManipulatorPanel:
         with self._lock:
             if generation != self._generation or self._closed:
                 return  # a newer request superseded this one
+            counts: dict[str, int] = {}
             for name in ("tool_ok", "tool_bad", "cog_ok", "cog_bad"):
                 points, colors = layers[name]
                 handle = self._layers[name]
-                count = len(points)
-                self._counts[name] = count
+                count = counts[name] = len(points)
                 handle.points = np.asarray(points if count else np.zeros((1, 3)), np.float32)
                 handle.colors = (np.broadcast_to(np.asarray(colors, np.uint8), (count, 3)).copy()
                                  if count else np.zeros((1, 3), np.uint8))
-        self._apply_visibility()
+            self._apply_visibility(counts)
+            self._counts = counts  # published last: readers see a fully drawn cloud
         lo, hi = layers["margin_range"]
         c_lo, c_hi = layers["color_range"]
         self._status.content = (
@@ -233,12 +234,13 @@ class ManipulatorPanel:
             f"<span style='color:#2856c8'>blue</span> = {c_hi:.3f}; "
             "<span style='color:#dc1e1e'>red = infeasible</span>.</div>")
 
-    def _apply_visibility(self) -> None:
+    def _apply_visibility(self, counts: dict[str, int] | None = None) -> None:
+        counts = self._counts if counts is None else counts
         shown = {"tool": self._show_tool.value, "cog": self._show_cog.value}
         has_arm = self._session.design.manipulator is not None
         for name, handle in self._layers.items():
             kind = name.split("_")[0]
-            handle.visible = bool(shown[kind]) and has_arm and self._counts.get(name, 0) > 0
+            handle.visible = bool(shown[kind]) and has_arm and counts.get(name, 0) > 0
 
     def close(self, session: Session) -> None:
         with self._lock:
