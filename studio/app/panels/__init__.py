@@ -66,6 +66,7 @@ PANELS: list[str] = [
     "studio.app.panels.airframe:AirframePanel",
     "studio.app.panels.arm:ArmPanel",
     "studio.app.panels.manipulator:ManipulatorPanel",
+    "studio.app.panels.simulate:SimulatePanel",
 ]
 """Registered panels as ``"module:Class"`` import strings, in build/update order."""
 

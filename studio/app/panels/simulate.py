@@ -1,0 +1,454 @@
+"""The Simulate panel: run a scenario of :mod:`studio.scenarios` without freezing the page,
+plot its results (seed Fig 6.12–6.14) and play the flight back in the 3D scene.
+
+Tab "Simulate": scenario picker, duration, Run (the simulation runs on a thread of its
+own and reports through a progress bar; Cancel stops it), a verdict with the key numbers,
+playback controls (Play/Pause, speed 1×–10×, a time slider to scrub) and uPlot charts of
+position, attitude, rotor speeds with their limits and the rotor wrench.
+
+Scene tree (per client)::
+
+    /simulate/vehicle               moved to the simulated pose during playback
+    /simulate/vehicle/hub, rotor_i  a translucent copy of the airframe (spin colours)
+    /simulate/path, /simulate/ref   flown path and reference path
+
+The panel only reads the library (``run_scenario``, the result arrays); ``update`` is
+cheap: it redraws the translucent vehicle only when the rotor geometry changed and marks
+results of an older design as stale.
+"""
+
+from __future__ import annotations
+
+import html
+import threading
+import time
+import traceback
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from studio.app import meshes, plots
+from studio.design import Design
+from studio.geometry import rotor_geometry
+from studio.scenarios import SCENARIOS, ScenarioError, ScenarioResult, run_scenario
+
+if TYPE_CHECKING:
+    from studio.app.session import Session
+
+Mat = NDArray[np.float64]
+
+SPEEDS: dict[str, float] = {"1× (real time)": 1.0, "2×": 2.0, "5×": 5.0, "10×": 10.0}
+"""Playback speeds offered."""
+PLOT_POINTS = 600
+"""Samples per chart series (results are decimated for the page)."""
+FRAME_S = 1.0 / 30.0
+"""Playback frame period (s of wall time)."""
+GHOST_RGB = (40, 170, 90)
+"""Colour of the translucent playback vehicle's hub."""
+
+
+class Cancelled(Exception):
+    """Raised inside a running simulation when its job is cancelled."""
+
+
+def decimate(n_samples: int, max_points: int = PLOT_POINTS) -> NDArray[np.int64]:
+    """Indices of at most ``max_points`` evenly spread samples, always keeping the last."""
+    if n_samples <= max_points:
+        return np.arange(n_samples)
+    idx = np.linspace(0, n_samples - 1, max_points).round().astype(np.int64)
+    return np.unique(idx)
+
+
+def sample_at(t: Mat, time_s: float) -> int:
+    """Index of the last sample at or before ``time_s`` (clamped to the run)."""
+    return int(np.clip(np.searchsorted(t, time_s, side="right") - 1, 0, t.size - 1))
+
+
+def chart_data(result: ScenarioResult) -> dict[str, tuple[Mat, ...]]:
+    """uPlot data tuples (x first) of the four charts, decimated."""
+    sim = result.sim
+    k = decimate(sim.t.size)
+    t = sim.t[k]
+    ref = sim.reference
+    n = sim.rotor_speeds.shape[1]
+    limit = np.full(t.size, sim.max_speed_rad_s)
+    return {
+        "position": (t, *sim.states[k, 0:3].T, *ref.position[k].T),
+        "attitude": (t, *sim.euler[k].T, *ref.euler[k].T),
+        "rotors": (t, *sim.rotor_speeds[k].T[:n], np.zeros(t.size), limit),
+        "wrench": (t, *sim.wrench[k].T),
+    }
+
+
+COMMON_KEYS = frozenset((
+    "scenario", "design", "design_hash", "criterion", "passed", "failure", "dt_s", "steps",
+    "max_speed_rad_s", "rotor_count", "mode", "duration_s", "wall_time_s", "steps_per_s",
+    "min_rotor_speed_rad_s", "peak_rotor_speed_rad_s"))
+"""Summary keys shown in the verdict's header line or not at all (the rest go in the table)."""
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in value)
+    return str(value)
+
+
+def verdict_html(result: ScenarioResult, *, stale: bool = False) -> str:
+    """The verdict box: passed/failed, the criterion and the scenario's key numbers."""
+    s = result.summary
+    ok = result.passed
+    colour = "#1b5e20" if ok else "#b71c1c"
+    rows = "".join(
+        f"<tr><td style='color:#555;padding-right:0.6em'>{html.escape(k)}</td>"
+        f"<td>{html.escape(_shown(v))}</td></tr>"
+        for k, v in s.items() if k not in COMMON_KEYS)
+    failure = (f"<div style='color:#b71c1c'><b>{html.escape(str(s['failure']))}</b></div>"
+               if s.get("failure") else "")
+    note = ("<div class='simulate-stale' style='color:#8a4b00'>These results are for an earlier "
+            "version of the design; run again to update.</div>" if stale else "")
+    peak = max(s["peak_rotor_speed_rad_s"]) if s.get("peak_rotor_speed_rad_s") else float("nan")
+    return (
+        f"<div id='simulate-verdict' data-passed='{str(ok).lower()}' "
+        f"style='font-size:0.8em;padding:0 0.5em'>"
+        f"<div style='color:{colour};font-weight:bold'>{html.escape(result.name)} on "
+        f"{html.escape(result.design.name)}: {'PASSED' if ok else 'FAILED'}</div>"
+        f"<div style='color:#555'>{html.escape(result.criterion)}</div>{failure}{note}"
+        f"<div>mode {html.escape(str(s.get('mode')))} · {s.get('duration_s', 0):g} s in "
+        f"{s.get('wall_time_s', 0):.2f} s ({s.get('steps_per_s', 0):,.0f} steps/s) · peak rotor "
+        f"speed {peak:.1f} of {s.get('max_speed_rad_s', 0):g} rad/s</div>"
+        f"<details><summary>All numbers</summary><table style='border-collapse:collapse'>"
+        f"{rows}</table></details></div>"
+    )
+
+
+class SimulationJob:
+    """One scenario run on a daemon thread; poll :attr:`progress`, :attr:`result`, :attr:`error`."""
+
+    def __init__(self, design: Design, scenario: str, duration_s: float | None) -> None:
+        self.design = design
+        self.scenario = scenario
+        self.duration_s = duration_s
+        self.progress = 0.0
+        """Fraction of the run simulated so far."""
+        self.result: ScenarioResult | None = None
+        """The result once finished."""
+        self.error: str | None = None
+        """Why the run could not start or stopped (cancelled, refused by the scenario)."""
+        self.done = threading.Event()
+        """Set when the thread has finished (result or error)."""
+        self._cancel = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True, name="simulate")
+
+    def start(self) -> SimulationJob:
+        """Start the thread; returns ``self``."""
+        self._thread.start()
+        return self
+
+    def cancel(self) -> None:
+        """Ask the run to stop at its next progress report."""
+        self._cancel.set()
+
+    def _report(self, fraction: float) -> None:
+        self.progress = fraction
+        if self._cancel.is_set():
+            raise Cancelled
+
+    def _run(self) -> None:
+        try:
+            self.result = run_scenario(self.design, self.scenario, duration_s=self.duration_s,
+                                       progress=self._report)
+            self.progress = 1.0
+        except Cancelled:
+            self.error = "cancelled"
+        except ScenarioError as exc:
+            self.error = str(exc)
+        except Exception as exc:  # shown in the page, never kills the server
+            traceback.print_exc()
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self.done.set()
+
+
+class SimulatePanel:
+    """Scenario runs, their plots and a 3D playback (see the module docstring)."""
+
+    def __init__(self) -> None:
+        self._session: Session | None = None
+        self._job: SimulationJob | None = None
+        self._result: ScenarioResult | None = None
+        self._playing = threading.Event()
+        self._closed = False
+        self._lock = threading.Lock()
+        self._geometry_key: tuple[Any, ...] | None = None
+        self._rotor_nodes: list[Any] = []
+        self._moving_slider = False
+        self._rotor_plot: Any = None
+        self._rotor_n = 0
+        self._design_seen: Design | None = None
+
+    # -- build -----------------------------------------------------------------------------
+
+    def build(self, session: Session) -> None:
+        self._session = session
+        gui = session.gui
+        names = list(SCENARIOS)
+        with session.tab("Simulate"):
+            self.scenario = gui.add_dropdown("Scenario", names, initial_value=names[0],
+                                             order=1.0)
+            self.duration = gui.add_number(
+                "Duration (s)", SCENARIOS[names[0]].default_duration_s, min=0.5, max=600.0,
+                step=0.5, order=2.0, hint="simulated time; each scenario has its own default")
+            self.run_button = gui.add_button("Run", icon=None, order=3.0)
+            self.cancel_button = gui.add_button("Cancel", visible=False, order=3.5)
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True, order=4.0)
+            self.verdict = gui.add_html(
+                "<div id='simulate-verdict' style='font-size:0.8em;padding:0 0.5em;"
+                "color:#666'>Pick a scenario and press Run.</div>", order=9.0)
+            self.play_button = gui.add_button("Play", disabled=True, order=6.0)
+            self.speed = gui.add_dropdown("Playback speed", list(SPEEDS),
+                                          initial_value=next(iter(SPEEDS)), order=7.0)
+            self.time_slider = gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0, disabled=True,
+                                              order=8.0)
+            x0 = np.array([0.0, 1.0])
+            self.position_plot = gui.add_uplot(
+                (x0,) * 7,
+                ({"label": "t (s)"},
+                 *[plots.series(c, plots.PALETTE[i]) for i, c in enumerate("xyz")],
+                 *[plots.series(f"{c} ref", plots.PALETTE[i], dash=[5, 4], width=1.0)
+                   for i, c in enumerate("xyz")]),
+                title="Position (m), seed Fig 6.12", aspect=1.6, scales=plots.scales(),
+                axes=({"label": "t (s)"}, {"label": "m"}), order=10.0)
+            self.attitude_plot = gui.add_uplot(
+                (x0,) * 7,
+                ({"label": "t (s)"},
+                 *[plots.series(c, plots.PALETTE[i]) for i, c in
+                   enumerate(("roll", "pitch", "yaw"))],
+                 *[plots.series(f"{c} ref", plots.PALETTE[i], dash=[5, 4], width=1.0)
+                   for i, c in enumerate(("roll", "pitch", "yaw"))]),
+                title="Attitude (rad), seed Fig 6.12", aspect=1.6, scales=plots.scales(),
+                axes=({"label": "t (s)"}, {"label": "rad"}), order=11.0)
+            self.wrench_plot = gui.add_uplot(
+                (x0,) * 7,
+                ({"label": "t (s)"},
+                 *[plots.series(c, plots.PALETTE[i]) for i, c in
+                   enumerate(("Fx (N)", "Fy (N)", "Fz (N)", "Mx (N·m)", "My (N·m)",
+                              "Mz (N·m)"))]),
+                title="Rotor wrench A·(ω∘ω), body frame, seed Fig 6.14", aspect=1.6,
+                scales=plots.scales(), axes=({"label": "t (s)"}, {"label": "N, N·m"}),
+                order=13.0)
+        self._make_rotor_plot(session, session.design.airframe.rotor_count)
+        self.scenario.on_update(session.guarded(lambda _e: self._scenario_changed()))
+        self.run_button.on_click(session.guarded(lambda _e: self._start()))
+        self.cancel_button.on_click(session.guarded(lambda _e: self._cancel()))
+        self.play_button.on_click(session.guarded(lambda _e: self._toggle_play()))
+        self.time_slider.on_update(session.guarded(lambda _e: self._scrub()))
+        scene = session.scene
+        self._vehicle = scene.add_frame("/simulate/vehicle", show_axes=True, axes_length=0.12,
+                                        axes_radius=0.005, visible=False)
+        hub = meshes.hub()
+        scene.add_mesh_simple("/simulate/vehicle/hub", hub.vertices, hub.faces,
+                              color=GHOST_RGB, opacity=0.6)
+        self._draw_vehicle(session, session.design)
+
+    def _make_rotor_plot(self, session: Session, n: int) -> None:
+        if self._rotor_plot is not None:
+            self._rotor_plot.remove()
+        x0 = np.array([0.0, 1.0])
+        with session.tab("Simulate"):
+            self._rotor_plot = session.gui.add_uplot(
+                (x0,) * (n + 3),
+                ({"label": "t (s)"},
+                 *[plots.series(f"ω{i + 1}", plots.PALETTE[i % len(plots.PALETTE)])
+                   for i in range(n)],
+                 plots.series("0", "#000000", dash=[6, 4], width=1.0),
+                 plots.series("ω_max", "#000000", dash=[6, 4], width=1.0)),
+                title="Rotor speeds (rad/s) with limits, seed Fig 6.13", aspect=1.6,
+                scales=plots.scales(), axes=({"label": "t (s)"}, {"label": "rad/s"}),
+                order=12.0)
+        self._rotor_n = n
+
+    def _draw_vehicle(self, session: Session, design: Design) -> None:
+        """(Re)draw the translucent rotors of the playback vehicle when the geometry changed."""
+        a = design.airframe
+        key = (a.rotor_count, a.orientation_class, a.tilt_deg, a.alpha_sign, a.spin_q1,
+               a.cross_span_m, a.alpha_deg, a.beta_deg, a.spin)
+        if key == self._geometry_key:
+            return
+        self._geometry_key = key
+        for node in self._rotor_nodes:
+            node.remove()
+        self._rotor_nodes = []
+        geo = rotor_geometry(design)
+        disc = meshes.prop_disc()
+        scene = session.scene
+        for i in range(geo.rotor_count):
+            frame = scene.add_frame(
+                f"/simulate/vehicle/rotor_{i + 1}", show_axes=False,
+                position=tuple(geo.positions_m[i]), wxyz=_wxyz(geo.rotations[i]))
+            scene.add_mesh_simple(f"/simulate/vehicle/rotor_{i + 1}/disc", disc.vertices,
+                                  disc.faces, color=meshes.spin_rgb(int(geo.spin[i])),
+                                  opacity=0.45)
+            self._rotor_nodes.append(frame)
+
+    # -- update ----------------------------------------------------------------------------
+
+    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        self._design_seen = design
+        self._draw_vehicle(session, design)
+        result = self._result
+        if result is not None and previous is not None and design != previous:
+            self.verdict.content = verdict_html(result, stale=design != result.design)
+
+    def close(self, session: Session) -> None:
+        self._closed = True
+        self._playing.clear()
+        if self._job is not None:
+            self._job.cancel()
+
+    # -- running ---------------------------------------------------------------------------
+
+    def _scenario_changed(self) -> None:
+        self.duration.value = SCENARIOS[self.scenario.value].default_duration_s
+
+    def _start(self) -> None:
+        session = self._session
+        assert session is not None
+        with self._lock:
+            if self._job is not None and not self._job.done.is_set():
+                return
+            self._playing.clear()
+            design = session.design
+            job = SimulationJob(design, self.scenario.value, float(self.duration.value))
+            self._job = job
+        self.run_button.disabled = True
+        self.cancel_button.visible = True
+        self.progress.value = 0.0
+        self.progress.visible = True
+        self.verdict.content = (f"<div id='simulate-verdict' data-running='true' "
+                                f"style='font-size:0.8em;padding:0 0.5em;color:#666'>Running "
+                                f"{html.escape(job.scenario)} on {html.escape(design.name)}…</div>")
+        job.start()
+        threading.Thread(target=self._watch, args=(job,), daemon=True,
+                         name="simulate-watch").start()
+
+    def _cancel(self) -> None:
+        if self._job is not None:
+            self._job.cancel()
+
+    def _watch(self, job: SimulationJob) -> None:
+        """Mirror the job's progress into the page, then show its result."""
+        while not job.done.wait(0.1):
+            if self._closed:
+                return
+            self.progress.value = round(100.0 * job.progress, 1)
+        if self._closed:
+            return
+        self.progress.visible = False
+        self.cancel_button.visible = False
+        self.run_button.disabled = False
+        if job.result is None:
+            self.verdict.content = (
+                "<div id='simulate-verdict' data-passed='error' style='font-size:0.8em;"
+                f"padding:0 0.5em;color:#b71c1c'>{html.escape(job.error or 'failed')}</div>")
+            return
+        self._show(job.result)
+
+    def _show(self, result: ScenarioResult) -> None:
+        session = self._session
+        assert session is not None
+        self._result = result
+        data = chart_data(result)
+        n = result.sim.rotor_speeds.shape[1]
+        if n != self._rotor_n:
+            self._make_rotor_plot(session, n)
+        self.position_plot.data = data["position"]
+        self.attitude_plot.data = data["attitude"]
+        self._rotor_plot.data = data["rotors"]
+        self.wrench_plot.data = data["wrench"]
+        stale = self._design_seen is not None and self._design_seen != result.design
+        self.verdict.content = verdict_html(result, stale=stale)
+        sim = result.sim
+        end = float(sim.t[-1])
+        self._moving_slider = True
+        try:
+            self.time_slider.max = max(end, 0.01)
+            self.time_slider.value = 0.0
+        finally:
+            self._moving_slider = False
+        self.time_slider.disabled = False
+        self.play_button.disabled = False
+        k = decimate(sim.t.size, 400)
+        scene = session.scene
+        if k.size >= 2:
+            scene.add_spline_catmull_rom("/simulate/path", sim.states[k, 0:3], color=GHOST_RGB,
+                                         thickness=0.006, segments=int(k.size))
+            scene.add_spline_catmull_rom("/simulate/ref", sim.reference.position[k],
+                                         color=(120, 120, 120), thickness=0.003,
+                                         segments=int(k.size))
+        self._vehicle.visible = True
+        self._pose_at(0.0)
+
+    # -- playback --------------------------------------------------------------------------
+
+    def _pose_at(self, time_s: float) -> None:
+        result = self._result
+        if result is None:
+            return
+        sim = result.sim
+        i = sample_at(sim.t, time_s)
+        self._vehicle.position = tuple(float(v) for v in sim.states[i, 0:3])
+        self._vehicle.wxyz = tuple(float(v) for v in sim.states[i, 6:10])
+
+    def _scrub(self) -> None:
+        if self._moving_slider:
+            return
+        self._playing.clear()
+        self.play_button.label = "Play"
+        self._pose_at(float(self.time_slider.value))
+
+    def _toggle_play(self) -> None:
+        if self._result is None:
+            return
+        if self._playing.is_set():
+            self._playing.clear()
+            self.play_button.label = "Play"
+            return
+        self._playing.set()
+        self.play_button.label = "Pause"
+        threading.Thread(target=self._play, daemon=True, name="simulate-play").start()
+
+    def _play(self) -> None:
+        result = self._result
+        if result is None:
+            return
+        end = float(result.sim.t[-1])
+        start_sim = float(self.time_slider.value)
+        if start_sim >= end - 1e-9:
+            start_sim = 0.0
+        speed = SPEEDS.get(self.speed.value, 1.0)
+        start_wall = time.perf_counter()
+        while self._playing.is_set() and not self._closed and self._result is result:
+            now = start_sim + (time.perf_counter() - start_wall) * speed
+            if now >= end:
+                now = end
+            self._pose_at(now)
+            self._moving_slider = True
+            try:
+                self.time_slider.value = round(now, 2)
+            finally:
+                self._moving_slider = False
+            if now >= end:
+                break
+            time.sleep(FRAME_S)
+        self._playing.clear()
+        if not self._closed:
+            self.play_button.label = "Play"
+
+
+def _wxyz(rotation: Mat) -> tuple[float, float, float, float]:
+    import viser.transforms as vtf
+
+    return tuple(float(v) for v in vtf.SO3.from_matrix(rotation).wxyz)  # type: ignore[return-value]
