@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import statistics
 import subprocess
 import sys
@@ -80,21 +81,23 @@ def bench_derivation(n: int, repeats: int) -> dict[str, Any]:
     for _, fn in parts:  # warm imports and index tables (not design results)
         fn(base)
     per_part: dict[str, list[float]] = {name: [] for name, _ in parts}
-    totals = []
+    totals, cpu_totals = [], []
     for i in range(repeats):
         design = with_changes(base, "body", mass_kg=3.0 + 1e-7 * (i + 1) + 1e-3 * n)
         bases.nrotor_basis.cache_clear()
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         for name, fn in parts:
             t0 = time.perf_counter()
             fn(design)
             per_part[name].append(time.perf_counter() - t0)
         totals.append(time.perf_counter() - start)
+        cpu_totals.append(time.thread_time() - cpu_start)
     a = np.random.default_rng(0).normal(size=(6, n))
     baseline = _median_us(lambda: np.linalg.pinv(a), repeats, inner=20)
     return {
         "n": n,
         "total_us": statistics.median(totals) * 1e6,
+        "cpu_us": statistics.median(cpu_totals) * 1e6,
         "parts_us": {k: statistics.median(v) * 1e6 for k, v in per_part.items()},
         "pinv_us": baseline,
     }
@@ -161,21 +164,29 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.repeats} fresh designs)\n")
     results = [bench_derivation(n, args.repeats) for n in (6, 12)]
     names = list(results[0]["parts_us"])
-    width = max(len(s) for s in names) + 2
+    width = max(len(s) for s in names) + 10
+
+    def row(label: str, values: list[float], fmt: str = ">14.0f") -> None:
+        print(f"{label:<{width}}" + "".join(format(v, fmt) for v in values))
+
     print(f"{'part':<{width}}{'n = 6 (µs)':>14}{'n = 12 (µs)':>14}")
     for name in names:
-        print(f"{name:<{width}}" + "".join(f"{r['parts_us'][name]:>14.0f}" for r in results))
+        row(name, [r["parts_us"][name] for r in results])
     print("-" * (width + 28))
-    print(f"{'total':<{width}}" + "".join(f"{r['total_us']:>14.0f}" for r in results))
-    print(f"{'baseline: pinv(6×n)':<{width}}" + "".join(f"{r['pinv_us']:>14.1f}" for r in results))
-    print(f"{'total / baseline':<{width}}"
-          + "".join(f"{r['total_us'] / r['pinv_us']:>14.1f}" for r in results))
+    row("total (wall clock)", [r["total_us"] for r in results])
+    row("total (thread CPU time)", [r["cpu_us"] for r in results])
+    row("baseline: pinv(6×n)", [r["pinv_us"] for r in results], ">14.1f")
+    row("total / baseline", [r["total_us"] / r["pinv_us"] for r in results], ">14.1f")
     ok = True
     for r, limit in zip(results, (5.0, 15.0), strict=True):
-        ms = r["total_us"] / 1e3
+        ms, cpu = r["total_us"] / 1e3, r["cpu_us"] / 1e3
         verdict = "ok" if ms <= limit else "OVER"
         ok &= ms <= limit
-        print(f"n = {r['n']:>2}: {ms:.2f} ms (target ≤ {limit:g} ms) {verdict}")
+        print(f"n = {r['n']:>2}: {ms:.2f} ms wall, {cpu:.2f} ms CPU (target ≤ {limit:g} ms) "
+              f"{verdict}")
+    if os.getloadavg()[0] > (os.cpu_count() or 1):
+        print(f"note: load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores while "
+              "measuring: wall-clock figures include waiting for the CPU")
 
     print("\n(b) force projection, 12-rotor tilted design, 3×12 force rows, 0 ≤ s ≤ ω_max²\n")
     fp = bench_force_projection(max(10, args.repeats // 3))

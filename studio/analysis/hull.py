@@ -163,12 +163,20 @@ def unique_rows(x: Mat, tol: float) -> NDArray[np.intp]:
         return np.arange(k)
     if k <= 48:  # pairwise is cheaper than building a tree
         close = np.abs(x[:, None, :] - x[None, :, :]).max(axis=2) <= tol
-        return np.flatnonzero(~np.triu(close, 1).any(axis=0))
+        close &= _strictly_upper(k)
+        dup = close.any(axis=0)
+        return np.flatnonzero(~dup) if dup.any() else np.arange(k)
     pairs = cKDTree(x).query_pairs(tol, p=np.inf, output_type="ndarray")
     keep = np.ones(x.shape[0], dtype=bool)
     if pairs.size:
         keep[pairs.max(axis=1)] = False
     return np.flatnonzero(keep)
+
+
+@lru_cache(maxsize=64)
+def _strictly_upper(k: int) -> NDArray[np.bool_]:
+    """(k, k) mask of i < j."""
+    return _frozen(np.triu(np.ones((k, k), dtype=bool), 1))
 
 
 def unique_rows_grid(x: Mat, cell: float) -> NDArray[np.intp]:
@@ -245,20 +253,16 @@ def order_facets(vertices: Mat, normals: Mat, offsets: Mat, tol: float
     keep = np.flatnonzero(count >= 3)
     nrm, t, cnt = normals[keep], tight[keep], count[keep]
     centre = (t @ vertices) / cnt[:, None]
-    # in-plane frame u ⊥ n, v = n × u (same length, so atan2 needs no normalisation)
-    u = cross3(nrm, np.where(np.abs(nrm[:, :1]) < 0.9, _EX, _EY))
+    # in-plane frame: u from the centre to a vertex of the face, v = n × u (same length)
+    u = vertices[np.argmax(t, axis=1)] - centre
     v = cross3(nrm, u)
-    rel = np.concatenate([u, v]) @ vertices.T  # (2f, k)
-    rel -= np.concatenate([np.einsum("ij,ij->i", u, centre), np.einsum("ij,ij->i", v, centre)]
-                          )[:, None]
     f = nrm.shape[0]
+    rel = np.concatenate([u, v]) @ vertices.T  # (2f, k)
+    rel -= np.einsum("ij,ij->i", np.concatenate([u, v]), np.concatenate([centre, centre])
+                     )[:, None]
     order = np.argsort(np.where(t, np.arctan2(rel[f:], rel[:f]), np.inf), axis=1).tolist()
     facets = tuple(tuple(row[:c]) for row, c in zip(order, cnt.tolist(), strict=True))
     return keep, facets
-
-
-_EX = np.array([[1.0, 0.0, 0.0]])
-_EY = np.array([[0.0, 1.0, 0.0]])
 
 
 # ----------------------------------------------------------------- H-polytopes
@@ -339,9 +343,10 @@ def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], uni
                              hints: tuple[Any, ...] = ()) -> Polytope | None:
     """The bounded polytope ``{x : a·x + c ≤ 0}`` in 3-D; None when empty, flat or unbounded.
 
-    ``hints`` are candidate interior points (or callables returning one) tried before the
-    Chebyshev LP. Vertices by scipy's ``HalfspaceIntersection``; facets are the half-spaces
-    tight at three or more vertices, each with its vertices in order.
+    Vertices from scipy's ``HalfspaceIntersection`` (``hints`` are candidate interior
+    points, or callables returning one, tried after the origin and before a Chebyshev LP).
+    Facets are the half-spaces tight at three or more vertices, each with its vertices in
+    order.
     """
     raw = np.asarray(halfspaces, dtype=float)
     h = normalise_halfspaces(raw)
@@ -349,9 +354,7 @@ def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], uni
         return None
     tol = RTOL * max(1.0, float(np.abs(h[:, 3]).max()))
     x0 = interior_point(h, hints=hints, tol=tol)
-    if x0 is None:
-        return None
-    pts = _vertices(h, x0, tol)
+    pts = None if x0 is None else _vertices(h, x0, tol)
     if pts is None or pts.shape[0] < 4:
         return None
     keep, facets = order_facets(pts, h[:, :3], -h[:, 3], 10 * tol)
@@ -428,7 +431,13 @@ def _facet_planes(g: Mat) -> tuple[Mat, Mat]:
     if d == 1:
         unit = np.ones((1, 1))
         return unit, unit @ g
-    raw = hyperplane_normals(g)
+    if g.shape[1] == d:  # a parallelotope: the facet normals are the rows of G⁻¹
+        try:
+            raw = np.linalg.inv(g)
+        except np.linalg.LinAlgError:
+            raw = np.zeros((d, d))
+    else:
+        raw = hyperplane_normals(g)
     norm = np.sqrt(np.einsum("ij,ij->i", raw, raw))
     ok = norm > RTOL * float(norm.max(initial=0.0))
     if not np.any(ok):
