@@ -130,3 +130,10 @@ def test_csv_and_json_outputs():
     doc = json.loads(summary_json(r))
     assert doc["scenario"] == "gust" and doc["passed"] is True
     assert len(doc["peak_rotor_speed_rad_s"]) == 6
+
+
+def test_runs_are_deterministic():
+    a = run_scenario(load("prototype"), "cog-estimation", duration_s=5.0)
+    b = run_scenario(load("prototype"), "cog-estimation", duration_s=5.0)
+    assert np.array_equal(a.sim.states, b.sim.states)
+    assert np.array_equal(a.sim.cog_estimate, b.sim.cog_estimate)
