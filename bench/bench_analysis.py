@@ -33,6 +33,7 @@ import numpy as np
 
 from studio.allocation import allocation
 from studio.analysis import bases, polytopes, wrench_set
+from studio.analysis.zonotope import zonotope_halfspaces
 from studio.design import Design, load, with_changes
 from studio.geometry import rotor_geometry
 
@@ -147,7 +148,7 @@ def bench_force_projection(repeats: int) -> dict[str, Any]:
                         _canonical(ours.normals, ours.offsets))
     t_ref = _median_us(lambda: algorithms.hyper_plane_shift_method(a, lo, hi), repeats)
     t_ours = _median_us(lambda: ours_fn(design), repeats * 5)
-    t_hs = _median_us(lambda: wrench_set.zonotope_halfspaces(a * w, 0.5 * w * a.sum(axis=1)),
+    t_hs = _median_us(lambda: zonotope_halfspaces(a * w, 0.5 * w * a.sum(axis=1)),
                       repeats * 5)
     return {"pycapacity_us": t_ref, "ours_us": t_ours, "ours_halfspaces_only_us": t_hs,
             "ratio": t_ref / t_ours, "same_facets": same,

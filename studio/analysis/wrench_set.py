@@ -29,12 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from studio.allocation import WRENCH_AXES, Allocation, allocation
-from studio.analysis.hull import (
-    Polytope,
-    polytope_from_halfspaces,
-    zonotope3,
-    zonotope_halfspaces,
-)
+from studio.analysis.hull import Polytope, polytope_from_halfspaces
+from studio.analysis.zonotope import zonotope3, zonotope_halfspaces
 from studio.conventions import GRAVITY_M_S2
 from studio.design import Design
 

@@ -14,7 +14,7 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
 from studio.allocation import WRENCH_AXES, allocation
-from studio.analysis.hull import unique_rows, zonotope3, zonotope_halfspaces
+from studio.analysis.hull import unique_rows
 from studio.analysis.polytopes import force_polygon
 from studio.analysis.wrench_set import (
     force_projection,
@@ -24,6 +24,7 @@ from studio.analysis.wrench_set import (
     torque_set_at_hover,
     wrench_set,
 )
+from studio.analysis.zonotope import zonotope3, zonotope_halfspaces
 from studio.conventions import GRAVITY_M_S2
 from studio.design import load, with_changes
 
