@@ -146,7 +146,7 @@ def _extent(halfspaces: Mat, direction: Any) -> float:
     d = np.asarray(direction, dtype=float)
     a = halfspaces[:, :-1] @ d
     pos = a > 0
-    if not np.any(pos):
+    if not pos.any():
         return float("inf")
     return float(np.min(-halfspaces[pos, -1] / a[pos]))
 
@@ -196,10 +196,10 @@ def normalise_halfspaces(halfspaces: Any) -> Mat | None:
     is violated (the set is empty).
     """
     h = np.asarray(halfspaces, dtype=float)
-    norms = np.sqrt(np.einsum("ij,ij->i", h[:, :-1], h[:, :-1]))
+    norms = np.sqrt(np.add.reduce(h[:, :-1] * h[:, :-1], axis=1))
     flat = norms <= RTOL * max(float(norms.max(initial=0.0)), 1e-300)
     if flat.any():
-        if np.any(h[flat, -1] > 0):
+        if (h[flat, -1] > 0).any():
             return None
         h, norms = h[~flat], norms[~flat]
     h = h / norms[:, None]
@@ -211,12 +211,12 @@ def normalise_halfspaces(halfspaces: Any) -> Mat | None:
 def interior_point(halfspaces: Mat, *, hints: tuple[Any, ...] = (), tol: float) -> Mat | None:
     """A point strictly inside unit-normal ``halfspaces`` (margin > 1000·``tol``), or None.
 
-    Tries the origin and ``hints`` first (points, or callables returning a point or None,
-    called only when reached); otherwise one Chebyshev-centre LP.
+    Tries ``hints`` (points, or callables returning a point or None, called only when
+    reached) and the origin first; otherwise one Chebyshev-centre LP.
     """
     a, b = halfspaces[:, :-1], -halfspaces[:, -1]
     d = a.shape[1]
-    for hint in (np.zeros(d), *hints):
+    for hint in (*hints, np.zeros(d)):
         x = hint() if callable(hint) else hint
         if x is not None and float(np.min(b - a @ np.asarray(x, dtype=float))) > 1e3 * tol:
             return np.asarray(x, dtype=float)
@@ -238,7 +238,7 @@ def _vertices(h: Mat, x0: Mat, tol: float) -> Mat | None:
         pts = HalfspaceIntersection(h, x0).intersections
     except QhullError:
         return None
-    if not np.all(np.isfinite(pts)):
+    if not np.isfinite(pts).all():
         return None
     return pts[unique_rows(pts, 10 * tol)]
 
@@ -329,7 +329,7 @@ def polygon_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str]) -> Polygo
         return None
     pts = np.array(verts)
     full = np.array([line[1:] for line in unique])
-    if np.any(pts @ full[:, :2].T + full[:, 2] > 10 * tol):
+    if (pts @ full[:, :2].T + full[:, 2] > 10 * tol).any():
         return None  # empty: the kept lines meet outside the others
     x, y = pts[:, 0], pts[:, 1]
     if 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) <= tol * tol:

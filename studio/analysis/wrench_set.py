@@ -7,8 +7,10 @@ zonotope
     W = {A·s : 0 ≤ s ≤ ω_max²} = {c + G·t : −½ ≤ t ≤ ½},  G = ω_max²·A,  c = G·1/2
 
 (A from :func:`studio.allocation.allocation`, rows [Fx, Fy, Fz, τx, τy, τz],
-FLU). Its facets are computed exactly (:mod:`studio.analysis.hull`), without
-linear programs:
+FLU). Its facets are computed exactly (:mod:`studio.analysis.zonotope`: normals
+from generator subsets, offsets from the support function), and everything below
+follows from them without linear programs (one Chebyshev-centre LP only when no
+cheap interior point of a section is found):
 
 - :func:`force_projection` — all forces the rotors can make, any torque (N);
 - :func:`force_set_at_zero_torque` — forces with zero net rotor torque (N);
@@ -148,7 +150,7 @@ def _box_point(a_fixed: Mat, target: Mat, w: float) -> Mat | None:
     """Squared speeds closest to the box centre with a_fixed·s = target, if strictly inside."""
     centre = np.full(a_fixed.shape[1], 0.5 * w)
     s = centre + np.linalg.lstsq(a_fixed, target - a_fixed @ centre, rcond=None)[0]
-    return s if np.all(s > 1e-6 * w) and np.all(s < (1 - 1e-6) * w) else None
+    return s if (s > 1e-6 * w).all() and (s < (1 - 1e-6) * w).all() else None
 
 
 def _zero_torque(alloc: Allocation, att: _Attainable, w: float) -> tuple[Polytope | None, str]:
@@ -268,7 +270,7 @@ def _hover_margins(alloc: Allocation, att: _Attainable, w: float, hover: Mat,
     s = alloc.pinv @ hover
     tol = TOL * max(att.scale, 1.0)
     exact = float(np.linalg.norm(alloc.matrix @ s - hover)) <= tol
-    feasible = exact and bool(np.all(s >= -TOL * w) and np.all(s <= (1 + TOL) * w))
+    feasible = exact and bool((s >= -TOL * w).all() and (s <= (1 + TOL) * w).all())
     inside = att.contains(hover)
     if inside:
         dirs = _DIRECTIONS

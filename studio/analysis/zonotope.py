@@ -89,9 +89,9 @@ def _facet_planes(g: Mat) -> tuple[Mat, Mat]:
             raw = np.zeros((d, d))
     else:
         raw = hyperplane_normals(g)
-    norm = np.sqrt(np.einsum("ij,ij->i", raw, raw))
+    norm = np.sqrt(np.add.reduce(raw * raw, axis=1))
     ok = norm > RTOL * float(norm.max(initial=0.0))
-    if not np.any(ok):
+    if not ok.any():
         raise ValueError(f"generators of rank < {d}: the zonotope is not full-dimensional")
     unit = raw[ok] / norm[ok, None]
     if unit.shape[0] <= 256:  # duplicates up to sign, pairwise
@@ -123,17 +123,18 @@ def merge_parallel(generators: Mat) -> Mat:
     """(d, p) generators with parallel (or anti-parallel) columns summed and zeros dropped:
     the same zonotope (the segments are centred)."""
     g = np.asarray(generators, dtype=float)
-    col = np.sqrt(np.einsum("ij,ij->j", g, g))
+    col = np.sqrt(np.add.reduce(g * g, axis=0))
     nz = col > RTOL * float(col.max(initial=0.0))
     if not nz.all():
         g, col = g[:, nz], col[nz]
     unit = g / col
     parallel = np.abs(unit.T @ unit) > 1.0 - 1e-12
     rep = np.argmax(parallel, axis=0)  # first parallel column (itself at the latest)
-    if np.array_equal(rep, np.arange(rep.size)):
+    own = rep == np.arange(rep.size)  # representatives
+    if own.all():
         return g
-    keep, label = np.unique(rep, return_inverse=True)
-    return unit[:, keep] * np.bincount(label, weights=col)
+    label = (np.cumsum(own) - 1)[rep]
+    return unit[:, own] * np.bincount(label, weights=col)
 
 
 @lru_cache(maxsize=16)
@@ -167,7 +168,7 @@ def zonotope3(generators: Any, centre: Any, *, axes: tuple[str, str, str],
     pw = _powers(p)
     normals = np.concatenate([unit, -unit])
     proj = np.concatenate([proj, -proj])  # (m, p)
-    tight = np.abs(proj) <= 1e-9 * np.sqrt(np.einsum("ij,ij->j", g, g))
+    tight = np.abs(proj) <= 1e-9 * np.sqrt(np.add.reduce(g * g, axis=0))
     sig = np.sign(proj)
     sig[tight] = 0.0
     offsets = normals @ c + np.abs(proj).sum(axis=1) * 0.5
