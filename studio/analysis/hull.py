@@ -233,14 +233,21 @@ def interior_point(halfspaces: Mat, *, hints: tuple[Any, ...] = (), tol: float) 
     return np.asarray(res.x[:d])
 
 
-def _vertices(h: Mat, x0: Mat, tol: float) -> Mat | None:
+def _vertices(h: Mat, x0: Mat, tol: float) -> tuple[Mat, NDArray[np.intp] | None] | None:
+    """Distinct vertices of the half-space intersection and, for more than 48 half-spaces,
+    the indices of those through at least one vertex (the others are redundant)."""
     try:
-        pts = HalfspaceIntersection(h, x0).intersections
+        hsi = HalfspaceIntersection(h, x0)
     except QhullError:
         return None
+    pts = hsi.intersections
     if not np.isfinite(pts).all():
         return None
-    return pts[unique_rows(pts, 10 * tol)]
+    incident = None
+    if h.shape[0] > 48:
+        incident = np.unique(np.concatenate([np.asarray(f, dtype=np.intp)
+                                             for f in hsi.dual_facets]))
+    return pts[unique_rows(pts, 10 * tol)], incident
 
 
 def order_facets(vertices: Mat, normals: Mat, offsets: Mat, tol: float
@@ -353,9 +360,12 @@ def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], uni
         return None
     tol = RTOL * max(1.0, float(np.abs(h[:, 3]).max()))
     x0 = interior_point(h, hints=hints, tol=tol)
-    pts = None if x0 is None else _vertices(h, x0, tol)
-    if pts is None or pts.shape[0] < 4:
+    found = None if x0 is None else _vertices(h, x0, tol)
+    if found is None or found[0].shape[0] < 4:
         return None
+    pts, incident = found
+    if incident is not None:  # drop the half-spaces Qhull found redundant
+        h = h[incident]
     keep, facets = order_facets(pts, h[:, :3], -h[:, 3], 10 * tol)
     hk = h[keep]
     if raw.shape[0] > 48:  # de-duplicated on a grid: a twin of a facet may remain

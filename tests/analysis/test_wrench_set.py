@@ -289,8 +289,9 @@ DIRECTIONS = np.vstack([np.eye(3), -np.eye(3),
                         np.random.default_rng(7).normal(size=(4, 3))])
 
 
-@pytest.mark.parametrize("design", [PROTO, DODECA, OFFSET, tilted(8, alpha_sign=-1)],
-                         ids=["prototype", "dodeca", "cog-offset", "octo-neg"])
+@pytest.mark.parametrize("design", [PROTO, DODECA, OFFSET, tilted(8, alpha_sign=-1),
+                                    q1_design(12, 3)],
+                         ids=["prototype", "dodeca", "cog-offset", "octo-neg", "q1-12"])
 def test_force_set_at_zero_torque_support_matches_lp(design) -> None:
     poly = force_set_at_zero_torque(design)
     assert poly is not None and poly.units == "N"
@@ -301,8 +302,9 @@ def test_force_set_at_zero_torque_support_matches_lp(design) -> None:
     assert poly.contains(np.zeros(3), tol=1e-7)  # all rotors off
 
 
-@pytest.mark.parametrize("design", [PROTO, DODECA, OFFSET, tilted(10, spin_q1=1)],
-                         ids=["prototype", "dodeca", "cog-offset", "deca"])
+@pytest.mark.parametrize("design", [PROTO, DODECA, OFFSET, tilted(10, spin_q1=1),
+                                    q1_design(12, 3)],
+                         ids=["prototype", "dodeca", "cog-offset", "deca", "q1-12"])
 def test_torque_set_at_hover_support_matches_lp(design) -> None:
     poly = torque_set_at_hover(design)
     assert poly is not None and poly.units == "N·m"
