@@ -19,6 +19,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from studio.arrays import readonly
 from studio.design import Design
 from studio.geometry import RotorGeometry, rotor_geometry
 
@@ -29,11 +30,6 @@ WRENCH_AXES: tuple[str, ...] = ("Fx", "Fy", "Fz", "tau_x", "tau_y", "tau_z")
 
 RANK_TOL: float = 1e-9
 """Relative singular-value tolerance for rank decisions."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,9 +82,9 @@ def allocation_from_geometry(
     residual = np.linalg.norm(proj - np.eye(6), axis=0)
     missing = tuple(name for name, r in zip(WRENCH_AXES, residual, strict=True) if r > 1e-6)
     return Allocation(
-        matrix=_frozen(a),
-        pinv=_frozen(pinv),
-        singular_values=_frozen(s),
+        matrix=readonly(a),
+        pinv=readonly(pinv),
+        singular_values=readonly(s),
         rank=rank,
         missing_axes=missing,
     )

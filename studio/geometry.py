@@ -19,6 +19,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from studio.arrays import readonly
 from studio.conventions import rot_x, rot_y, rot_z
 from studio.design import Design
 
@@ -37,11 +38,6 @@ _CLASS_ROTATIONS: dict[str, Callable[[float, float, float], Mat]] = {
     "S2": lambda g, a, b: rot_z(g + a) @ rot_x(b),
 }
 """Rotor-frame rotation ``B_R_M(γ_i, α_i, β_i)`` of every class in Table 2.1."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,11 +109,11 @@ def rotor_geometry(design: Design) -> RotorGeometry:
     radius = a.cross_span_m / 2
     positions = np.stack([radius * np.cos(gamma), radius * np.sin(gamma), np.zeros(n)], axis=1)
     return RotorGeometry(
-        gamma_rad=_frozen(gamma),
-        alpha_rad=_frozen(np.asarray(alpha, dtype=float)),
-        beta_rad=_frozen(beta),
-        positions_m=_frozen(positions),
-        rotations=_frozen(rotations),
-        axes=_frozen(np.ascontiguousarray(rotations[:, :, 2])),
-        spin=_frozen(spin.astype(np.int64)),
+        gamma_rad=readonly(gamma),
+        alpha_rad=readonly(np.asarray(alpha, dtype=float)),
+        beta_rad=readonly(beta),
+        positions_m=readonly(positions),
+        rotations=readonly(rotations),
+        axes=readonly(np.ascontiguousarray(rotations[:, :, 2])),
+        spin=readonly(spin.astype(np.int64)),
     )

@@ -20,6 +20,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from studio.allocation import allocation
+from studio.arrays import readonly
 from studio.control import kernel as ck
 from studio.control.controller import ControllerConfig
 from studio.design import Design
@@ -94,12 +95,6 @@ def _loop(x: np.ndarray, cs: np.ndarray, k0: int, k1: int, n_steps: int, ref: np
             if s < stats[1 + n + i]:
                 stats[1 + n + i] = s
     return STATUS_OK, k1
-
-
-def _ro(a: Vec) -> Vec:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,17 +266,35 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
                        f"(0 or {plant.max_speed_rad_s:g} rad/s) for the whole run")
     sub = np.arange(m) * record_every
     ref_rec = Reference(
-        t=_ro(t_rec), position=_ro(ref_obj.position[sub]), velocity=_ro(ref_obj.velocity[sub]),
-        acceleration=_ro(ref_obj.acceleration[sub]), euler=_ro(ref_obj.euler[sub]),
-        quaternion=_ro(ref_obj.quaternion[sub]), body_rates=_ro(ref_obj.body_rates[sub]),
-        body_accels=_ro(ref_obj.body_accels[sub]), force_command=_ro(ref_obj.force_command[sub]))
+        t=readonly(t_rec),
+        position=readonly(ref_obj.position[sub]),
+        velocity=readonly(ref_obj.velocity[sub]),
+        acceleration=readonly(ref_obj.acceleration[sub]),
+        euler=readonly(ref_obj.euler[sub]),
+        quaternion=readonly(ref_obj.quaternion[sub]),
+        body_rates=readonly(ref_obj.body_rates[sub]),
+        body_accels=readonly(ref_obj.body_accels[sub]),
+        force_command=readonly(ref_obj.force_command[sub]),
+    )
     steps = min(k_done, n_steps)
     return SimResult(
-        design_name=design.name, mode=controller.mode, dt_s=dt_s,
-        record_dt_s=dt_s * record_every, t=_ro(t_rec), states=_ro(states),
-        euler=_ro(_euler(states)), wrench=_ro(rec_w[:m]), wrench_cmd=_ro(rec_wc[:m]),
-        saturated=_ro(rec_sat[:m]), cog_estimate=_ro(rec_cog[:m]), reference=ref_rec,
-        max_speed_rad_s=plant.max_speed_rad_s, peak_rotor_speed_rad_s=_ro(stats[1:1 + n]),
-        min_rotor_speed_rad_s=_ro(stats[1 + n:]),
-        saturation_fraction=float(stats[0] / max(1, k_done)), steps=steps, wall_time_s=wall,
-        failure=failure)
+        design_name=design.name,
+        mode=controller.mode,
+        dt_s=dt_s,
+        record_dt_s=dt_s * record_every,
+        t=readonly(t_rec),
+        states=readonly(states),
+        euler=readonly(_euler(states)),
+        wrench=readonly(rec_w[:m]),
+        wrench_cmd=readonly(rec_wc[:m]),
+        saturated=readonly(rec_sat[:m]),
+        cog_estimate=readonly(rec_cog[:m]),
+        reference=ref_rec,
+        max_speed_rad_s=plant.max_speed_rad_s,
+        peak_rotor_speed_rad_s=readonly(stats[1:1 + n]),
+        min_rotor_speed_rad_s=readonly(stats[1 + n:]),
+        saturation_fraction=float(stats[0] / max(1, k_done)),
+        steps=steps,
+        wall_time_s=wall,
+        failure=failure,
+    )

@@ -26,17 +26,13 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from studio.arrays import readonly
 from studio.geometry import alternating, azimuths_rad
 
 Mat = NDArray[np.float64]
 
 BASIS_ROWS: tuple[str, ...] = ("forward", "lateral", "throttle", "roll", "pitch", "yaw")
 """Row names of E, in order (they act on effort u′_1..u′_6)."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a.setflags(write=False)
-    return a
 
 
 def nrotor_rows_unnormalised(n: int) -> Mat:
@@ -65,13 +61,13 @@ def nrotor_basis(n: int) -> Mat:
     rows = nrotor_rows_unnormalised(n)
     # Round-off at exact zeros (e.g. cos(−π/2)) would leave ~1e-17 entries; clean them.
     rows[np.abs(rows) < 1e-14] = 0.0
-    return _frozen(rows / np.linalg.norm(rows, axis=1, keepdims=True))
+    return readonly(rows / np.linalg.norm(rows, axis=1, keepdims=True))
 
 
 def row_norms(n: int) -> Mat:
     """(6,) norms of the unnormalised rows: √(n/2) for forward, lateral, roll, pitch; √n
     for throttle and yaw (√3 and √6 at n = 6, the factors of Eq 3.30)."""
-    return _frozen(np.linalg.norm(nrotor_rows_unnormalised(n), axis=1))
+    return readonly(np.linalg.norm(nrotor_rows_unnormalised(n), axis=1))
 
 
 def is_orthonormal(n: int, *, tol: float = 1e-12) -> bool:
@@ -93,4 +89,4 @@ def hexrotor_E() -> Mat:
         [1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
     ])
     scale = np.array([1 / r3, 1.0, 1 / r6, 1 / r3, 1.0, 1 / r6])
-    return _frozen(e * scale[:, None])
+    return readonly(e * scale[:, None])

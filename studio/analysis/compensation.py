@@ -29,17 +29,13 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from studio.arrays import readonly
 from studio.design import Design
 
 Mat = NDArray[np.float64]
 
 DEFAULT_SPAN_CLASSES_M: tuple[float, ...] = (0.25, 0.45, 0.55, 0.65, 0.8, 1.0)
 """Comparator spans L_j (m) drawn in Fig 4.29 by default (common frame classes)."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a.setflags(write=False)
-    return a
 
 
 def exact_span_m(*, comparator_span_m: float, beta_rad: float, drag_to_thrust_m: float,
@@ -154,7 +150,7 @@ def isoclines(
             raise ValueError(f"isoclines: drag_to_thrust_m = {drag_to_thrust_m!r}: must be "
                              "d/b in metres > 0")
         band = 2 * drag_to_thrust_m * np.tan(rad)[None, :]
-        exact = _frozen(np.abs(np.stack([approx + band, approx - band])))
-    return Isoclines(beta_deg=_frozen(beta.copy()), span_classes_m=_frozen(spans.copy()),
-                     approximate_m=_frozen(approx), exact_m=exact,
+        exact = readonly(np.abs(np.stack([approx + band, approx - band])))
+    return Isoclines(beta_deg=readonly(beta.copy()), span_classes_m=readonly(spans.copy()),
+                     approximate_m=readonly(approx), exact_m=exact,
                      drag_to_thrust_m=drag_to_thrust_m)

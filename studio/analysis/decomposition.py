@@ -24,17 +24,13 @@ from numpy.typing import NDArray
 
 from studio.allocation import allocation
 from studio.analysis.bases import BASIS_ROWS, is_orthonormal, nrotor_basis
+from studio.arrays import readonly
 from studio.design import Design
 
 Mat = NDArray[np.float64]
 
 RESIDUAL_TOL: float = 1e-9
 """Relative tolerance: A factors when max|A − diag(b)·E| ≤ RESIDUAL_TOL·max|A|."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +75,7 @@ def decomposition(design: Design) -> Decomposition | None:
     residual = float(np.max(np.abs(a - b[:, None] * e)))
     if residual > RESIDUAL_TOL * float(np.max(np.abs(a))):
         return None
-    return Decomposition(b=_frozen(b), E=e, residual=residual)
+    return Decomposition(b=readonly(b), E=e, residual=residual)
 
 
 def analytic_b_from(
@@ -106,7 +102,7 @@ def analytic_b_from(
         torque,
         f * (q1 * d * cb + s * 0.5 * lb * sb),
     ])
-    return _frozen(b)
+    return readonly(b)
 
 
 def analytic_b(design: Design) -> Mat:

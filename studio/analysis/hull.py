@@ -28,16 +28,12 @@ from numpy.typing import NDArray
 from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection, QhullError, cKDTree
 
+from studio.arrays import readonly
+
 Mat = NDArray[np.float64]
 
 RTOL: float = 1e-9
 """Relative tolerance of the geometric decisions (tightness, duplicates, degeneracy)."""
-
-
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 def _json_float(x: float) -> float | None:
@@ -175,7 +171,7 @@ def unique_rows(x: Mat, tol: float) -> NDArray[np.intp]:
 @lru_cache(maxsize=64)
 def _strictly_upper(k: int) -> NDArray[np.bool_]:
     """(k, k) mask of i < j."""
-    return _frozen(np.triu(np.ones((k, k), dtype=bool), 1))
+    return readonly(np.triu(np.ones((k, k), dtype=bool), 1))
 
 
 def unique_rows_grid(x: Mat, cell: float) -> NDArray[np.intp]:
@@ -342,7 +338,7 @@ def polygon_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str]) -> Polygo
     if 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) <= tol * tol:
         return None
     h = np.array([line[1:] for line in dq])
-    return Polygon(vertices=_frozen(pts), halfspaces=_frozen(h), axes=axes)
+    return Polygon(vertices=readonly(pts), halfspaces=readonly(h), axes=axes)
 
 
 def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], units: str = "",
@@ -374,12 +370,12 @@ def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], uni
             hk, facets = hk[exact], tuple(facets[i] for i in exact)
     if len(facets) < 4:
         return None
-    return Polytope(vertices=_frozen(pts), facets=facets, halfspaces=_frozen(hk),
+    return Polytope(vertices=readonly(pts), facets=facets, halfspaces=readonly(hk),
                     axes=axes, units=units)
 
 
 @lru_cache(maxsize=64)
 def combinations(n: int, k: int) -> NDArray[np.intp]:
     """(C(n, k), k) read-only index table of all k-subsets of range(n), lexicographic."""
-    return _frozen(np.array(list(itertools.combinations(range(n), k)), dtype=np.intp)
+    return readonly(np.array(list(itertools.combinations(range(n), k)), dtype=np.intp)
                    .reshape(-1, k))

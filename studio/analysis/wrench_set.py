@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from studio.allocation import WRENCH_AXES, Allocation, allocation
 from studio.analysis.hull import Polytope, polytope_from_halfspaces
 from studio.analysis.zonotope import zonotope3, zonotope_halfspaces
+from studio.arrays import readonly
 from studio.conventions import GRAVITY_M_S2
 from studio.design import Design
 
@@ -61,12 +62,6 @@ TORQUE_AXES: tuple[str, str, str] = ("tau_x", "tau_y", "tau_z")
 
 TOL: float = 1e-9
 """Relative tolerance of membership and bound checks."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 def _json(x: float) -> float | None:
@@ -115,7 +110,7 @@ def _attainable(alloc: Allocation, w: float) -> _Attainable:
         basis = np.linalg.svd(alloc.matrix)[0][:, :r]
         nr, offsets = zonotope_halfspaces(basis.T @ g, basis.T @ c)
         normals = nr @ basis.T
-    return _Attainable(normals=_frozen(normals), offsets=_frozen(offsets), basis=_frozen(basis),
+    return _Attainable(normals=readonly(normals), offsets=readonly(offsets), basis=readonly(basis),
                        scale=float(np.max(np.abs(offsets))))
 
 
@@ -124,7 +119,7 @@ def hover_wrench(design: Design) -> Mat:
     −P_C × (0, 0, −m·g) = (m·g·P_Cy, −m·g·P_Cx, 0) N·m cancelling gravity at the CoG P_C."""
     mg = design.body.mass_kg * GRAVITY_M_S2
     px, py, _ = design.body.cog_offset_m
-    return _frozen(np.array([0.0, 0.0, mg, mg * py, -mg * px, 0.0]))
+    return readonly(np.array([0.0, 0.0, mg, mg * py, -mg * px, 0.0]))
 
 
 # ------------------------------------------------------------------ 3-D sets
@@ -285,12 +280,12 @@ def _hover_margins(alloc: Allocation, att: _Attainable, w: float, hover: Mat,
         t = np.full(12, np.nan)
     return HoverMargins(
         wrench=hover,
-        squared_speeds_rad2_s2=_frozen(s),
-        speed_fraction=_frozen(np.sign(s) * np.sqrt(np.abs(s)) / omega_max),
+        squared_speeds_rad2_s2=readonly(s),
+        speed_fraction=readonly(np.sign(s) * np.sqrt(np.abs(s)) / omega_max),
         feasible=feasible,
         in_attainable_set=inside,
-        margins_plus=_frozen(t[:6]),
-        margins_minus=_frozen(t[6:]),
+        margins_plus=readonly(t[:6]),
+        margins_minus=readonly(t[6:]),
     )
 
 

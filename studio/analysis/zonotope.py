@@ -20,14 +20,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from studio.analysis.hull import RTOL, Polytope, combinations, cross3, unique_rows_grid
+from studio.arrays import readonly
 
 Mat = NDArray[np.float64]
 
-
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 _CHUNK = 256
 """Subsets per block in :func:`hyperplane_normals`."""
@@ -140,7 +136,7 @@ def merge_parallel(generators: Mat) -> Mat:
 @lru_cache(maxsize=16)
 def _powers(p: int) -> Mat:
     """(p,) 2^k as floats (exact): sign vector → integer key."""
-    return _frozen(np.ldexp(1.0, np.arange(p)))
+    return readonly(np.ldexp(1.0, np.arange(p)))
 
 
 _CORNER_A = np.array([0, 1, 1, 0])
@@ -207,8 +203,8 @@ def zonotope3(generators: Any, centre: Any, *, axes: tuple[str, str, str],
         start += k.size
     idx = np.concatenate(order)
     halfspaces = np.column_stack([normals[idx], -offsets[idx]])
-    return Polytope(vertices=_frozen(flat_pos[first]), facets=facets,
-                    halfspaces=_frozen(halfspaces), axes=axes, units=units, dimension=3)
+    return Polytope(vertices=readonly(flat_pos[first]), facets=facets,
+                    halfspaces=readonly(halfspaces), axes=axes, units=units, dimension=3)
 
 
 def _zonogon_signs(g: Mat, normal: Mat, sig: Mat, inplane: NDArray[np.intp]) -> Mat:
@@ -263,6 +259,6 @@ def _flat_zonotope(g: Mat, c: Mat, rank: int, *, axes: tuple[str, str, str],
     normals = np.concatenate([flat_dirs, -flat_dirs, inplane]) if inplane.size else \
         np.concatenate([flat_dirs, -flat_dirs])
     offsets = normals @ c + 0.5 * np.abs(normals @ g).sum(axis=1)
-    return Polytope(vertices=_frozen(vertices), facets=facets,
-                    halfspaces=_frozen(np.column_stack([normals, -offsets])),
+    return Polytope(vertices=readonly(vertices), facets=facets,
+                    halfspaces=readonly(np.column_stack([normals, -offsets])),
                     axes=axes, units=units, dimension=rank)

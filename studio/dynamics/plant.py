@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from studio.allocation import allocation
+from studio.arrays import readonly
 from studio.conventions import GRAVITY_M_S2, euler_zyx_to_quat_wxyz, matrix_to_euler_zyx
 from studio.design import Design
 from studio.dynamics import kernel
@@ -61,12 +62,6 @@ RATES = slice(10, 13)
 """State slice of the body rates (rad/s)."""
 ROTORS_START = kernel.N_BODY
 """Index of Ω_1 in the state; rotor speeds are ``x[13:13+n]``."""
-
-
-def _ro(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    a = np.ascontiguousarray(a, dtype=np.float64)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,11 +123,11 @@ class PlantParams:
         """Plant from raw numbers (tests, other airframes); arrays are copied read-only."""
         j = np.asarray(inertia_kg_m2, dtype=float).reshape(3, 3)
         return cls(mass_kg=float(mass_kg), gravity_m_s2=float(gravity_m_s2),
-                   inertia_kg_m2=_ro(j), inertia_inv=_ro(np.linalg.inv(j)),
-                   cog_offset_m=_ro(np.asarray(cog_offset_m, dtype=float).reshape(3)),
-                   allocation=_ro(np.asarray(allocation, dtype=float)),
-                   axes=_ro(np.asarray(axes, dtype=float)),
-                   spin=_ro(np.asarray(spin, dtype=float)),
+                   inertia_kg_m2=readonly(j, float), inertia_inv=readonly(np.linalg.inv(j), float),
+                   cog_offset_m=readonly(np.asarray(cog_offset_m, dtype=float).reshape(3), float),
+                   allocation=readonly(np.asarray(allocation, dtype=float), float),
+                   axes=readonly(np.asarray(axes, dtype=float), float),
+                   spin=readonly(np.asarray(spin, dtype=float), float),
                    time_constant_s=float(time_constant_s),
                    max_speed_rad_s=float(max_speed_rad_s),
                    rotor_inertia_kg_m2=float(rotor_inertia_kg_m2))

@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from studio.allocation import Allocation, allocation
+from studio.arrays import readonly
 from studio.conventions import FLU_TO_FRD, GRAVITY_M_S2, spin_name, wrench_flu_to_frd
 from studio.design import Design
 from studio.geometry import RotorGeometry, rotor_geometry
@@ -70,12 +71,6 @@ COMMAND_UNITS: dict[str, str] = {
     "roll": "N·m", "pitch": "N·m", "yaw": "N·m", "throttle": "N", "forward": "N", "right": "N",
 }
 """Physical unit of one command unit (see :attr:`MixerFactors.scales`)."""
-
-
-def _frozen(a: Mat) -> Mat:
-    a = np.ascontiguousarray(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 def _snap(a: Mat, rel: float = 1e-9) -> Mat:
@@ -188,16 +183,16 @@ def factors_from(
     pos = _snap(np.asarray(geometry.positions_m), 1e-12)
     axes = _snap(np.asarray(geometry.axes), 1e-12)
     return MixerFactors(
-        pinv_flu=_frozen(_snap(np.asarray(alloc.pinv))),
-        physical=_frozen(physical),
-        factors=_frozen(factors),
+        pinv_flu=readonly(_snap(np.asarray(alloc.pinv)), float),
+        physical=readonly(physical, float),
+        factors=readonly(factors, float),
         scales=scales,
         max_speed_rad_s=float(max_speed_rad_s),
         hover_throttle=float(weight_n / scales["throttle_N"]),
-        positions_flu_m=_frozen(pos),
-        positions_frd_m=_frozen(pos @ FLU_TO_FRD.T + 0.0),
-        axes_flu=_frozen(axes),
-        axes_frd=_frozen(axes @ FLU_TO_FRD.T + 0.0),
+        positions_flu_m=readonly(pos, float),
+        positions_frd_m=readonly(pos @ FLU_TO_FRD.T + 0.0, float),
+        axes_flu=readonly(axes, float),
+        axes_frd=readonly(axes @ FLU_TO_FRD.T + 0.0, float),
         spin=tuple(int(q) for q in geometry.spin),
         rank=alloc.rank,
         missing_axes=tuple(alloc.missing_axes),

@@ -18,17 +18,12 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from studio.arrays import readonly
 from studio.conventions import euler_zyx_to_matrix
 from studio.design import Design
 from studio.design.manipulator import Manipulator
 
 Mat = NDArray[np.float64]
-
-
-def _frozen(a: ArrayLike, dtype: type = np.float64) -> NDArray:
-    out = np.array(a, dtype=dtype)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,17 +116,17 @@ def arm_from_manipulator(m: Manipulator) -> ArmModel:
         joint_of_row[row - 1] = j
     mount = pose_matrix(m.mount_position_m, euler_zyx_to_matrix(*rad(m.mount_rpy_deg)))
     return ArmModel(
-        mount=_frozen(mount),
-        placements=_frozen(placements),
-        axes=_frozen(np.tile([0.0, 0.0, 1.0], (k, 1))),
-        joint_of_row=_frozen(joint_of_row, np.int64),
-        masses=_frozen(m.link_mass_kg),
-        coms=_frozen(np.reshape(m.link_com_m, (k, 3))),
-        inertias=_frozen(np.stack([inertia_from_six(m.link_inertia_kg_m2[6 * i: 6 * i + 6])
-                                   for i in range(k)])),
-        lower=_frozen(rad(m.joint_min_deg)),
-        upper=_frozen(rad(m.joint_max_deg)),
-        q_default=_frozen(rad(m.joint_positions_deg)),
+        mount=readonly(mount, float),
+        placements=readonly(placements, float),
+        axes=readonly(np.tile([0.0, 0.0, 1.0], (k, 1)), float),
+        joint_of_row=readonly(joint_of_row, np.int64),
+        masses=readonly(m.link_mass_kg, float),
+        coms=readonly(np.reshape(m.link_com_m, (k, 3)), float),
+        inertias=readonly(np.stack([inertia_from_six(m.link_inertia_kg_m2[6 * i: 6 * i + 6])
+                                   for i in range(k)]), float),
+        lower=readonly(rad(m.joint_min_deg), float),
+        upper=readonly(rad(m.joint_max_deg), float),
+        q_default=readonly(rad(m.joint_positions_deg), float),
         payload_kg=float(m.payload_kg),
     )
 

@@ -32,6 +32,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from studio.allocation import allocation
+from studio.arrays import readonly
 from studio.control.controller import Controller, ControllerConfig
 from studio.conventions import quat_wxyz_to_matrix, quat_xyzw_to_wxyz
 from studio.design import Design
@@ -48,12 +49,6 @@ SEED_JOINT_TARGET_RAD: tuple[float, float, float] = (-np.pi / 4, np.pi / 4, np.p
 """θ_J of §6.3.2, applied to the first three joints."""
 SERVO_TORQUE_LIMIT_N_M = 1.5
 """AX-12+ stall torque: servo torques are clipped to ±this (N·m)."""
-
-
-def _ro(a: Vec) -> Vec:
-    out = np.ascontiguousarray(a, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 def min_jerk(t: Vec, t0: float, duration: float) -> tuple[Vec, Vec, Vec]:
@@ -321,15 +316,26 @@ def coupled_flight(
     m = int(np.sum(np.isfinite(rec["perr"][:, 0])))
     perr, aerr = rec["perr"][:m, 0], rec["aerr"][:m, 0]
     return CoupledResult(
-        feedforward=feedforward, estimator=estimator,
-        t=_ro(t_grid[::record_every][:m]), states=_ro(rec["x"][:m]),
-        euler=_ro(rec["rpy"][:m]), joint_positions=_ro(rec["q"][:m]),
-        joint_reference=_ro(rec["qr"][:m]), true_reaction=_ro(rec["true"][:m]),
-        estimated_reaction=_ro(rec["est"][:m]), rotor_wrench=_ro(rec["wu"][:m]),
-        wrench_cmd=_ro(rec["wc"][:m]), saturated=_ro(rec["sat"][:m, 0] > 0.5),
-        reference=_ro(ref[::record_every][:m]), dt_s=dt_s, record_dt_s=dt_s * record_every,
-        mode=config.mode, max_speed_rad_s=wmax, peak_rotor_speed_rad_s=_ro(peak),
-        min_rotor_speed_rad_s=_ro(low), saturation_fraction=sat_steps / max(1, steps + 1),
+        feedforward=feedforward,
+        estimator=estimator,
+        t=readonly(t_grid[::record_every][:m], float),
+        states=readonly(rec["x"][:m], float),
+        euler=readonly(rec["rpy"][:m], float),
+        joint_positions=readonly(rec["q"][:m], float),
+        joint_reference=readonly(rec["qr"][:m], float),
+        true_reaction=readonly(rec["true"][:m], float),
+        estimated_reaction=readonly(rec["est"][:m], float),
+        rotor_wrench=readonly(rec["wu"][:m], float),
+        wrench_cmd=readonly(rec["wc"][:m], float),
+        saturated=readonly(rec["sat"][:m, 0] > 0.5, float),
+        reference=readonly(ref[::record_every][:m], float),
+        dt_s=dt_s,
+        record_dt_s=dt_s * record_every,
+        mode=config.mode,
+        max_speed_rad_s=wmax,
+        peak_rotor_speed_rad_s=readonly(peak, float),
+        min_rotor_speed_rad_s=readonly(low, float),
+        saturation_fraction=sat_steps / max(1, steps + 1),
         position_error_rms_m=float(np.sqrt(np.mean(perr**2))),
         position_error_max_m=float(perr.max()),
         attitude_error_rms_rad=float(np.sqrt(np.mean(aerr**2))),

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from studio.allocation import Allocation, allocation
+from studio.arrays import readonly
 from studio.conventions import GRAVITY_M_S2
 from studio.design import Design
 
@@ -29,12 +30,6 @@ RESIDUAL_TOL: float = 1e-6
 """Relative tolerance on ``|A·A⁺·Γ − Γ| / max(|Γ|, 1)`` before a wrench counts as unproducible."""
 
 
-def _frozen(a: ArrayLike) -> Vec:
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
-
-
 def gravity_wrench(mass_kg: ArrayLike, cog_m: ArrayLike,
                    gravity: ArrayLike = (0.0, 0.0, -GRAVITY_M_S2)) -> Vec:
     """(..., 6) wrench of weight ``m·g`` acting at ``cog_m`` (..., 3), about the body origin."""
@@ -42,12 +37,6 @@ def gravity_wrench(mass_kg: ArrayLike, cog_m: ArrayLike,
     c = np.asarray(cog_m, dtype=float)
     f = m * np.asarray(gravity, dtype=float)
     return np.concatenate([np.broadcast_to(f, c.shape), np.cross(c, f)], axis=-1)
-
-
-def _frozen_bool(a: ArrayLike) -> NDArray[np.bool_]:
-    out = np.array(a, dtype=bool)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)
@@ -72,9 +61,9 @@ def hover_margins(alloc: Allocation, max_speed_rad_s: float, required: ArrayLike
     margin = np.minimum(w2, top - w2).min(axis=1) / top
     residual = np.linalg.norm(w2 @ alloc.matrix.T - gam, axis=1)
     ok_rank = residual <= RESIDUAL_TOL * np.maximum(np.linalg.norm(gam, axis=1), 1.0)
-    feasible = _frozen_bool(ok_rank & (margin >= 0.0))
-    return HoverMargins(squared_speeds=_frozen(w2), margin=_frozen(margin),
-                        residual=_frozen(residual), feasible=feasible)
+    feasible = readonly(ok_rank & (margin >= 0.0), bool)
+    return HoverMargins(squared_speeds=readonly(w2, float), margin=readonly(margin, float),
+                        residual=readonly(residual, float), feasible=feasible)
 
 
 @dataclass(frozen=True)
@@ -110,9 +99,9 @@ def hover_check(design: Design, disturbance: ArrayLike = (0.0,) * 6) -> HoverChe
     w2 = res.squared_speeds[0]
     top = design.rotor.max_speed_rad_s**2
     return HoverCheck(
-        required_wrench=_frozen(required),
-        squared_speeds=_frozen(w2),
-        speeds=_frozen(np.sqrt(np.clip(w2, 0.0, None))),
+        required_wrench=readonly(required, float),
+        squared_speeds=readonly(w2, float),
+        speeds=readonly(np.sqrt(np.clip(w2, 0.0, None)), float),
         margin=float(res.margin[0]),
         residual=float(res.residual[0]),
         feasible=bool(res.feasible[0]),

@@ -17,18 +17,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from studio.allocation import allocation
+from studio.arrays import readonly
 from studio.conventions import GRAVITY_M_S2
 from studio.design import Design
 from studio.manipulator.arm import ArmModel, arm_model, axis_rotations
 from studio.manipulator.hover import gravity_wrench, hover_margins
 
 Vec = NDArray[np.float64]
-
-
-def _frozen(a: ArrayLike, dtype: type = np.float64) -> NDArray:
-    out = np.asarray(a, dtype=dtype)
-    out.setflags(write=False)
-    return out
 
 
 def sample_joint_space(arm: ArmModel, count: int, *, seed: int = 0) -> Vec:
@@ -135,13 +130,13 @@ def workspace(
     required = -(weight + tool_load)
     res = hover_margins(allocation(design), design.rotor.max_speed_rad_s, required)
     return Workspace(
-        joint_positions=_frozen(q),
-        tool_positions=_frozen(tool),
-        composite_cog=_frozen(cog),
+        joint_positions=readonly(q, float),
+        tool_positions=readonly(tool, float),
+        composite_cog=readonly(cog, float),
         composite_mass_kg=float(total),
         payload_kg=payload,
-        tool_force_n=_frozen(load),
-        required_wrench=_frozen(required),
+        tool_force_n=readonly(load, float),
+        required_wrench=readonly(required, float),
         squared_speeds=res.squared_speeds,
         margin=res.margin,
         feasible=res.feasible,

@@ -20,18 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from studio.arrays import readonly
 from studio.trajectory.qlq import QuarticLinearQuartic
 
 Vec = NDArray[np.float64]
 
 ROW_SIZE = 22
 """Columns of :meth:`Reference.as_array`."""
-
-
-def _ro(a: Vec) -> Vec:
-    a = np.ascontiguousarray(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 def euler_to_quat(euler: Vec) -> Vec:
@@ -102,9 +97,11 @@ def pose_reference(t: Vec, position: tuple[Vec, Vec, Vec], euler: tuple[Vec, Vec
     w, wd = euler_rates_to_body(th, dth, ddth)
     f = np.zeros((n, 3)) if force_command is None else np.broadcast_to(
         np.asarray(force_command, dtype=float), (n, 3))
-    return Reference(t=_ro(t), position=_ro(p), velocity=_ro(v), acceleration=_ro(a),
-                     euler=_ro(th), quaternion=_ro(euler_to_quat(th)), body_rates=_ro(w),
-                     body_accels=_ro(wd), force_command=_ro(f))
+    return Reference(
+        t=readonly(t), position=readonly(p), velocity=readonly(v), acceleration=readonly(a),
+        euler=readonly(th), quaternion=readonly(euler_to_quat(th)), body_rates=readonly(w),
+        body_accels=readonly(wd), force_command=readonly(f),
+    )
 
 
 def hold_reference(t: Vec, position: Vec = (0.0, 0.0, 0.0), euler: Vec = (0.0, 0.0, 0.0),
