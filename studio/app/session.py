@@ -14,7 +14,9 @@ import contextlib
 import functools
 import html
 import threading
+import time
 import traceback
+from collections import deque
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
@@ -24,17 +26,18 @@ from studio.app import analysis as app_analysis
 from studio.app.controls import Controls
 from studio.app.panels import Panel, load_panels
 from studio.app.state import DesignState
-from studio.design import Design, DesignError, short_hash, with_changes
+from studio.design import Design, DesignError, with_changes
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-ANALYSIS_PANEL_WIDTH_PX = 440
+ANALYSIS_PANEL_WIDTH_PX = 420
 """Width of the left-hand analysis panel."""
-CONTROL_PANEL_WIDTH_PX = 330
+CONTROL_PANEL_WIDTH_PX = 310
 """Width of the right-hand design controls."""
-CAMERA_POSITION = (1.55, -1.6, 0.75)
-"""Initial camera position (m, FLU world = body frame): front-right, above."""
-CAMERA_LOOK_AT = (0.0, 0.0, -0.1)
+CAMERA_POSITION = (-1.7, -1.0, 1.0)
+"""Initial camera position (m, FLU world = body frame): behind, right and above, so the
+airframe's right is on the right of the screen."""
+CAMERA_LOOK_AT = (0.15, 0.0, 0.2)
 """Initial camera target (m)."""
 
 
@@ -70,6 +73,8 @@ class Session:
         self._syncs: list[Callable[[Design, object], None]] = []
         self.panels: list[Panel] = []
         """Panel instances of this session, in update order."""
+        self.timings: deque[dict[str, float]] = deque(maxlen=500)
+        """Per-redraw seconds spent in the analysis, in each panel and in total."""
         self._build(load_panels() if panels is None else panels)
         self.state.start()
 
@@ -237,6 +242,11 @@ class Session:
         gui.set_panel_label("Multirotor Design Studio")
         gui.main_panel.dock_right()
         gui.main_panel.set_width(CONTROL_PANEL_WIDTH_PX)
+        # Shadows cost a second render pass on every frame and the image-based environment
+        # lighting a costly lookup per pixel: both are slow in software WebGL, and every
+        # design change redraws the scene. Plain default lights keep redraws cheap.
+        self.scene.configure_default_lights(cast_shadow=False)
+        self.scene.configure_environment_map(None)
         self.client.camera.position = CAMERA_POSITION
         self.client.camera.look_at = CAMERA_LOOK_AT
         self._message_box = gui.add_html("<div id='studio-messages'></div>")
@@ -259,21 +269,26 @@ class Session:
 
     def _status_html(self, design: Design, seq: int, seconds: float | None) -> str:
         a = design.airframe
+        digest = f"{hash(design) & 0xFFFFFFFF:08x}"  # in-process identity, cheap
         timing = "" if seconds is None else f" · last redraw {1000 * seconds:.1f} ms"
         return (
-            f"<div id='studio-status' data-seq='{seq}' data-hash='{short_hash(design)}' "
+            f"<div id='studio-status' data-seq='{seq}' data-hash='{digest}' "
             f"style='font-size:0.75em;color:#666;padding:0 0.6em'>"
-            f"{html.escape(design.name)} · {short_hash(design)} · n = {a.rotor_count}, "
+            f"{html.escape(design.name)} · n = {a.rotor_count}, "
             f"β = {a.tilt_deg:g}°{timing}</div>"
         )
 
     def _render(self, design: Design, previous: Design | None) -> None:
+        t0 = time.perf_counter()
         self.analysis = app_analysis.analyse(design)
+        timings: dict[str, float] = {"analysis": time.perf_counter() - t0}
         failed: list[str] = []
         with self.client.atomic():
             for panel in self.panels:
+                t1 = time.perf_counter()
                 try:
                     panel.update(self, design, previous)
+                    timings[type(panel).__name__] = time.perf_counter() - t1
                 except Exception as exc:
                     traceback.print_exc()
                     name = type(panel).__name__
@@ -286,6 +301,9 @@ class Session:
             last = self.state.records[-1].seconds if self.state.records else None
             self._status.content = self._status_html(design, self.state.rendering_seq, last)
         self.client.flush()
+        timings["total"] = time.perf_counter() - t0
+        self.timings.append(timings)
 
     def _render_failed(self, exc: BaseException) -> None:
         self.show_message("render", f"Redraw failed: {type(exc).__name__}: {exc}", kind="error")
+

@@ -139,7 +139,8 @@ class AirframePanel:
         if moved:
             radius = span / 2
             for i, arm in enumerate(self._arms):
-                arm.wxyz = vtf.SO3.from_z_radians(float(geometry.gamma_rad[i])).wxyz
+                if self._positions is None:  # γ_i depends on n only
+                    arm.wxyz = vtf.SO3.from_z_radians(float(geometry.gamma_rad[i])).wxyz
                 arm.scale = (max(radius - 0.02, 0.01), 1.0, 1.0)
             for rotor in self._rotors:
                 rotor["disc"].scale = (prop_scale, prop_scale, 1.0)

@@ -26,13 +26,13 @@ if TYPE_CHECKING:
 POWER_FACTORS: tuple[tuple[str, float], ...] = (("½", 0.5), ("⅔", 2.0 / 3.0), ("2", 2.0))
 """The circular power factors c_p of Fig 4.1 (radius √c_p in u′/u′₃)."""
 
-ATTITUDE_ORIGIN = np.array([0.0, 1.25, 0.0])
-"""Where the attitude polytope sits in the scene (m), left of the airframe."""
-ATTITUDE_SIZE_M = 0.7
+ATTITUDE_ORIGIN = np.array([0.45, 0.62, 0.8])
+"""Where the attitude polytope sits in the scene (m): above and left of the airframe."""
+ATTITUDE_SIZE_M = 0.5
 """Drawn size of the attitude polytope's largest extent (m)."""
-FORCE_SET_ORIGIN = np.array([0.0, -1.25, -0.45])
-"""Where the zero-torque force set sits in the scene (m), right of the airframe."""
-FORCE_SET_HEIGHT_M = 0.8
+FORCE_SET_ORIGIN = np.array([0.45, -0.62, 0.35])
+"""Where the zero-torque force set sits in the scene (m): above and right of the airframe."""
+FORCE_SET_HEIGHT_M = 0.7
 """Drawn height of the force set's largest extent (m)."""
 AXIS_LABELS: dict[str, str] = {"Fx": "F_x", "Fy": "F_y", "Fz": "F_z", "tau_x": "τ_x",
                                "tau_y": "τ_y", "tau_z": "τ_z"}
@@ -136,8 +136,8 @@ class ConstraintsPanel:
     # -- the attitude polytope in the 3D scene -------------------------------------------
 
     def _rebuild_attitude(self, session: Session, design: Design) -> None:
-        for node in self._attitude_nodes:
-            node.remove()
+        if self._attitude_nodes:
+            self._attitude_nodes[0].remove()  # the frame: its children go with it
         poly = attitude_polytope(design)
         v = np.asarray(poly.vertices, dtype=float)
         extent = float(np.max(np.abs(v))) or 1.0
@@ -147,6 +147,7 @@ class ConstraintsPanel:
         scene = session.scene
         base = "/constraints/attitude"
         visible = self.show_attitude.value
+        reach = 0.7 * ATTITUDE_SIZE_M
         nodes = [
             scene.add_frame(base, show_axes=False, position=ATTITUDE_ORIGIN, visible=visible),
             scene.add_mesh_simple(f"{base}/faces", drawn.astype(np.float32),
@@ -155,18 +156,18 @@ class ConstraintsPanel:
             scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
                                     (0, 120, 140), thickness=0.004, visible=visible),
             scene.add_line_segments(
-                f"{base}/axes", np.array([[[-0.45, 0, 0], [0.45, 0, 0]],
-                                          [[0, -0.45, 0], [0, 0.45, 0]],
-                                          [[0, 0, -0.45], [0, 0, 0.45]]]),
+                f"{base}/axes", reach * np.array([[[-1, 0, 0], [1, 0, 0]],
+                                                  [[0, -1, 0], [0, 1, 0]],
+                                                  [[0, 0, -1], [0, 0, 1]]], dtype=float),
                 np.array([[[200, 0, 0]] * 2, [[0, 160, 0]] * 2, [[0, 0, 200]] * 2]),
                 thickness=0.003, visible=visible),
-            scene.add_label(f"{base}/roll", "roll u′₄/u′₃", position=(0.47, 0, 0),
+            scene.add_label(f"{base}/roll", "roll u′₄/u′₃", position=(reach + 0.02, 0, 0),
                             font_screen_scale=0.7, visible=visible),
-            scene.add_label(f"{base}/pitch", "pitch u′₅/u′₃", position=(0, 0.47, 0),
+            scene.add_label(f"{base}/pitch", "pitch u′₅/u′₃", position=(0, reach + 0.02, 0),
                             font_screen_scale=0.7, visible=visible),
-            scene.add_label(f"{base}/yaw", "yaw u′₆/u′₃", position=(0, 0, 0.47),
+            scene.add_label(f"{base}/yaw", "yaw u′₆/u′₃", position=(0, 0, reach + 0.02),
                             font_screen_scale=0.7, visible=visible),
-            scene.add_label(f"{base}/title", "attitude polytope", position=(0, 0, -0.5),
+            scene.add_label(f"{base}/title", "attitude polytope", position=(0, 0, -reach - 0.05),
                             font_screen_scale=0.8, visible=visible),
         ]
         self._slice_node = scene.add_line_segments(
@@ -237,7 +238,7 @@ class ConstraintsPanel:
         h = np.asarray(poly.halfspaces, dtype=float)
         cut = polygon_from_halfspaces(
             np.column_stack([h[:, 0], h[:, 1], h[:, 2] * weight + h[:, 3]]),
-            axes=("Fx", "Fy"), hints=(np.zeros(2),))
+            axes=("Fx", "Fy"))
         if cut is None:
             nan = np.array([np.nan, np.nan])
             self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan)
@@ -257,28 +258,39 @@ class ConstraintsPanel:
                 and vertices.shape == self._force_vertices.shape \
                 and np.allclose(vertices, self._force_vertices, rtol=0, atol=1e-9):
             return
-        for node in self._force_nodes:
-            node.remove()
-        self._force_nodes = []
         self._force_vertices = vertices
         if vertices is None:
+            if self._force_nodes:
+                self._force_nodes[0].remove()  # the frame: its children go with it
+                self._force_nodes = []
             return
         scale = FORCE_SET_HEIGHT_M / max(float(np.max(np.abs(vertices))), 1e-9)
-        drawn = vertices * scale
+        drawn = (vertices * scale).astype(np.float32)
+        faces = _triangles(drawn, poly.facets)
+        edges = _edges(drawn, poly.facets)
+        hover = np.array([0.0, 0.0, weight * scale])
+        text = f"hover m·g = {weight:.1f} N"
+        if self._force_nodes:  # same nodes, new geometry: no node is re-created
+            _, mesh, lines, dot, label, _ = self._force_nodes
+            mesh.vertices, mesh.faces = drawn, faces
+            lines.points = edges
+            dot.position = hover
+            label.position = hover + np.array([0.03, 0.0, 0.03])
+            if label.text != text:
+                label.text = text
+            return
         scene = session.scene
         base = "/constraints/force_set"
         visible = self.show_force_set.value
-        hover = np.array([0.0, 0.0, weight * scale])
         self._force_nodes = [
             scene.add_frame(base, show_axes=False, position=FORCE_SET_ORIGIN, visible=visible),
-            scene.add_mesh_simple(f"{base}/faces", drawn.astype(np.float32),
-                                  _triangles(drawn, poly.facets), color=(156, 39, 176),
+            scene.add_mesh_simple(f"{base}/faces", drawn, faces, color=(156, 39, 176),
                                   opacity=0.22, side="double", visible=visible),
-            scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
-                                    (106, 27, 154), thickness=0.004, visible=visible),
+            scene.add_line_segments(f"{base}/edges", edges, (106, 27, 154), thickness=0.004,
+                                    visible=visible),
             scene.add_icosphere(f"{base}/hover", radius=0.02, color=(0, 0, 0),
                                 position=hover, visible=visible),
-            scene.add_label(f"{base}/hover_label", f"hover m·g = {weight:.1f} N",
+            scene.add_label(f"{base}/hover_label", text,
                             position=hover + np.array([0.03, 0.0, 0.03]),
                             font_screen_scale=0.7, visible=visible),
             scene.add_label(f"{base}/title", "forces at zero torque (N)",

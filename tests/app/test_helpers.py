@@ -1,0 +1,104 @@
+"""App helpers without a browser: list parsing, meshes, polygon chains, ports, the CLI."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from studio.app import meshes, plots
+from studio.app.controls import _parse_list
+from studio.app.server import PortBusyError, check_port, is_loopback
+from studio.design import DesignError
+
+
+def test_per_rotor_lists_parse_or_name_the_field() -> None:
+    assert _parse_list("90, -90, 90,-90", "airframe.alpha_deg", 4, kind="float") == (
+        90.0, -90.0, 90.0, -90.0)
+    assert _parse_list("1, -1; 1, -1", "airframe.spin", 4, kind="sign") == (1, -1, 1, -1)
+    for text, kind in (("90, 90", "float"), ("a, b, c, d", "float"), ("1, 2, 1, 1", "sign")):
+        with pytest.raises(DesignError) as err:
+            _parse_list(text, "airframe.alpha_deg", 4, kind=kind)
+        problem = err.value.problems[0]
+        assert problem.key == "airframe.alpha_deg"
+        assert problem.value == text
+        assert "rotor_count = 4" in problem.allowed
+
+
+@pytest.mark.parametrize("q", [-1, 1])
+def test_spin_arrow_turns_the_way_of_its_spin(q: int) -> None:
+    """Seen from +z the arc starts at −40° and runs 260° counter-clockwise for q = −1
+    (clockwise for q = +1, mirrored); the cone head sticks out past its end."""
+    v = meshes.spin_arrow(q).vertices.astype(float)
+    theta = np.degrees(np.arctan2(v[:, 1], v[:, 0]))
+    along = theta if q < 0 else -theta  # angle measured in the direction of rotation
+    rel = np.mod(along + 40.0 + 1.0, 360.0) - 1.0  # 0 at the tail, grows along the arrow
+    assert rel.min() > -1.5
+    assert 265.0 < rel.max() < 300.0  # the head, past the 260° arc
+    wrong = np.mod(-along + 40.0 + 1.0, 360.0) - 1.0  # the opposite sense
+    assert wrong.max() > 300.0
+    assert meshes.spin_rgb(q) == (meshes.CCW_RGB if q < 0 else meshes.CW_RGB)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(min_value=3, max_value=12), st.floats(0.2, 3.0), st.floats(-1.0, 1.0))
+def test_polygon_chains_cover_a_regular_polygon(k: int, radius: float, phase: float) -> None:
+    angles = phase + 2 * np.pi * np.arange(k) / k
+    vertices = radius * np.column_stack([np.cos(angles), np.sin(angles)])
+    grid = plots.polygon_grid([vertices], [], extent=radius * 1.2, samples=51)
+    upper, lower = plots.polygon_series(vertices, grid)
+    inside = ~np.isnan(upper)
+    assert np.all(upper[inside] >= lower[inside] - 1e-9)
+    # Every vertex lies on one of the two chains at its own x.
+    for x, y in vertices:
+        i = int(np.argmin(np.abs(grid - x)))
+        assert min(abs(upper[i] - y), abs(lower[i] - y)) < 1e-9
+    # Outside the polygon's x range there is nothing.
+    assert np.all(np.isnan(upper[grid < vertices[:, 0].min() - 1e-9]))
+
+
+def test_circle_series_is_a_circle() -> None:
+    grid = np.linspace(-2, 2, 101)
+    up, low = plots.circle_series(1.5, grid)
+    ok = ~np.isnan(up)
+    assert np.allclose(grid[ok] ** 2 + up[ok] ** 2, 1.5**2)
+    assert np.allclose(low[ok], -up[ok])
+    assert np.all(np.isnan(up[np.abs(grid) > 1.5]))
+
+
+def test_loopback_detection() -> None:
+    assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.5")
+
+
+def test_busy_port_is_reported() -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(PortBusyError, match=f"port {port} .* already in use"):
+            check_port("127.0.0.1", port)
+
+
+def test_cli_serve_busy_port_and_bad_design() -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        busy = subprocess.run(
+            [sys.executable, "-m", "studio", "serve", "prototype", "--port", str(port)],
+            capture_output=True, text=True, timeout=120)
+    assert busy.returncode == 1
+    assert f"port {port}" in busy.stderr and "already in use" in busy.stderr
+    bad = subprocess.run([sys.executable, "-m", "studio", "serve", "no-such-preset"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2
+    assert "no-such-preset" in bad.stderr and "unknown preset" in bad.stderr
+    port_arg = subprocess.run([sys.executable, "-m", "studio", "serve", "--port", "70000"],
+                              capture_output=True, text=True, timeout=120)
+    assert port_arg.returncode == 2 and "1-65535" in port_arg.stderr
