@@ -34,7 +34,7 @@ ANALYSIS_PANEL_WIDTH_PX = 420
 """Width of the left-hand analysis panel."""
 CONTROL_PANEL_WIDTH_PX = 310
 """Width of the right-hand design controls."""
-CAMERA_POSITION = (-1.7, -1.0, 1.0)
+CAMERA_POSITION = (-1.45, -0.86, 0.86)
 """Initial camera position (m, FLU world = body frame): behind, right and above, so the
 airframe's right is on the right of the screen."""
 CAMERA_LOOK_AT = (0.15, 0.0, 0.2)

@@ -68,6 +68,7 @@ class ConstraintsPanel:
         self._yaw_limit = 1.0
         self._force_nodes: list[Any] = []
         self._force_vertices: np.ndarray | None = None
+        self._force_scale = 1.0
 
     def build(self, session: Session) -> None:
         gui = session.gui
@@ -254,40 +255,44 @@ class ConstraintsPanel:
 
     def _set_force_mesh(self, session: Session, poly: Any, weight: float) -> None:
         vertices = None if poly is None else np.asarray(poly.vertices, dtype=float)
-        if vertices is not None and self._force_vertices is not None \
-                and vertices.shape == self._force_vertices.shape \
-                and np.allclose(vertices, self._force_vertices, rtol=0, atol=1e-9):
-            return
-        self._force_vertices = vertices
         if vertices is None:
+            self._force_vertices = None
             if self._force_nodes:
                 self._force_nodes[0].remove()  # the frame: its children go with it
                 self._force_nodes = []
             return
-        scale = FORCE_SET_HEIGHT_M / max(float(np.max(np.abs(vertices))), 1e-9)
-        drawn = (vertices * scale).astype(np.float32)
-        faces = _triangles(drawn, poly.facets)
-        edges = _edges(drawn, poly.facets)
+        same = (self._force_vertices is not None and self._force_nodes
+                and vertices.shape == self._force_vertices.shape
+                and np.allclose(vertices, self._force_vertices, rtol=0, atol=1e-9))
+        if not same:
+            self._force_scale = FORCE_SET_HEIGHT_M / max(float(np.max(np.abs(vertices))), 1e-9)
+        scale = self._force_scale
         hover = np.array([0.0, 0.0, weight * scale])
         text = f"hover m·g = {weight:.1f} N"
-        if self._force_nodes:  # same nodes, new geometry: no node is re-created
+        if self._force_nodes:
             _, mesh, lines, dot, label, _ = self._force_nodes
-            mesh.vertices, mesh.faces = drawn, faces
-            lines.points = edges
+            if not same:  # same nodes, new geometry: no node is re-created
+                drawn = (vertices * scale).astype(np.float32)
+                mesh.vertices, mesh.faces = drawn, _triangles(drawn, poly.facets)
+                lines.points = _edges(drawn, poly.facets)
+                self._force_vertices = vertices
             dot.position = hover
             label.position = hover + np.array([0.03, 0.0, 0.03])
             if label.text != text:
                 label.text = text
             return
+        self._force_vertices = vertices
+        drawn = (vertices * scale).astype(np.float32)
         scene = session.scene
         base = "/constraints/force_set"
         visible = self.show_force_set.value
         self._force_nodes = [
             scene.add_frame(base, show_axes=False, position=FORCE_SET_ORIGIN, visible=visible),
-            scene.add_mesh_simple(f"{base}/faces", drawn, faces, color=(156, 39, 176),
-                                  opacity=0.22, side="double", visible=visible),
-            scene.add_line_segments(f"{base}/edges", edges, (106, 27, 154), thickness=0.004,
-                                    visible=visible),
+            scene.add_mesh_simple(f"{base}/faces", drawn, _triangles(drawn, poly.facets),
+                                  color=(156, 39, 176), opacity=0.22, side="double",
+                                  visible=visible),
+            scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
+                                    (106, 27, 154), thickness=0.004, visible=visible),
             scene.add_icosphere(f"{base}/hover", radius=0.02, color=(0, 0, 0),
                                 position=hover, visible=visible),
             scene.add_label(f"{base}/hover_label", text,
