@@ -36,7 +36,8 @@ C_HEADERS: tuple[str, ...] = ("plant.h",)
 """Static headers copied into ``sources/`` next to the generated ``config.h`` and
 ``start_values.h``."""
 
-CFLAGS: tuple[str, ...] = ("-std=c99", "-O3", "-fPIC", "-shared", "-ffp-contract=off", "-Wall")
+CFLAGS: tuple[str, ...] = ("-std=c99", "-O3", "-fno-math-errno", "-fPIC", "-shared",
+                           "-ffp-contract=off", "-Wall")
 """Compiler flags. ``-ffp-contract=off`` keeps the arithmetic identical to the Python plant
 (no fused multiply-add); no ``-ffast-math``/``-march=native`` (exact IEEE arithmetic, a binary
 that runs on any machine of the platform)."""
