@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from studio.app.downloads import Downloads
 from studio.design import (
     ORIENTATION_CLASSES,
     Design,
@@ -182,6 +183,8 @@ class Controls:
             self.upload.on_upload(self.session.guarded(self._upload))
             self.download = gui.add_button("Download design (.toml)", icon="download")
             self.download.on_click(self.session.guarded(self._download))
+        self.downloads = Downloads(s)
+        self.downloads.build()
         self._set_visibility(d)
 
     # -- syncing -------------------------------------------------------------------------

@@ -3,6 +3,7 @@ uploads. Tests in this module share one page and run in file order."""
 
 from __future__ import annotations
 
+import zipfile
 from typing import Any
 
 import numpy as np
@@ -112,6 +113,19 @@ def test_download_is_the_design_file(first_page: StudioPage, studio: Any) -> Non
     assert download.suggested_filename == f"{session.design.name}.toml"
     with open(download.path(), encoding="utf-8") as fh:
         assert fh.read() == dumps(session.design)
+
+
+def test_export_download_is_the_cli_bundle_file(first_page: StudioPage, studio: Any) -> None:
+    exports = pytest.importorskip("studio.exports.bundle")
+    session = session_of(studio)
+    page = first_page.page
+    page.get_by_text("Export for flight controllers", exact=True).click()
+    with page.expect_download(timeout=60_000) as info:
+        page.get_by_role("button", name="Download export").click()
+    with zipfile.ZipFile(info.value.path()) as archive:
+        members = {n: archive.read(n) for n in archive.namelist()}
+    assert members == dict(exports.export_files(session.design, "mixer").files)
+    page.locator(".studio-message", has_text="Downloaded").wait_for(timeout=20_000)
 
 
 def upload(page: Any, name: str, content: bytes) -> None:

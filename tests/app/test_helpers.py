@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import io
 import socket
 import subprocess
 import sys
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -102,3 +105,24 @@ def test_cli_serve_busy_port_and_bad_design() -> None:
     port_arg = subprocess.run([sys.executable, "-m", "studio", "serve", "--port", "70000"],
                               capture_output=True, text=True, timeout=120)
     assert port_arg.returncode == 2 and "1-65535" in port_arg.stderr
+
+
+def test_export_downloads_are_the_cli_files(tmp_path: Path) -> None:
+    """A download holds exactly the bytes ``studio export`` writes (zip members unchanged)."""
+    exports = pytest.importorskip("studio.exports.bundle")
+    from studio.app.downloads import download_payload
+    from studio.design import load_preset
+
+    design = load_preset("prototype")
+    folder = exports.write_bundle(design, ["mixer", "px4"], out_dir=tmp_path)
+    name, content = download_payload(design, "mixer")
+    assert name.endswith("-mixer.zip")
+    with zipfile.ZipFile(io.BytesIO(content)) as archive:
+        members = {n: archive.read(n) for n in archive.namelist()}
+    assert members and set(members) == set(exports.export_files(design, "mixer").files)
+    for path, data in members.items():
+        assert (folder / path).read_bytes() == data
+    name, content = download_payload(design, "px4")
+    (path,) = exports.export_files(design, "px4").files
+    assert name.endswith(path.rsplit("/", 1)[-1])
+    assert (folder / path).read_bytes() == content
