@@ -42,7 +42,7 @@ multiple of 4, n/2 otherwise.
 """
 
 ATTITUDE = """\
-**What am I looking at?** The attitude polytope (in the 3D scene, to the right of the
+**What am I looking at?** The attitude polytope (in the 3D scene, above and left of the
 airframe) holds every combination of roll u′₄/u′₃, pitch u′₅/u′₃ and yaw u′₆/u′₃
 effort the rotors can give for a given throttle (Eq 4.11–4.12, for n rotors Eq 4.14;
 Fig 4.2–4.13). The plot here is its roll/pitch slice at the chosen yaw ratio: a
@@ -52,7 +52,7 @@ hexagon at zero yaw for a hexrotor, deformed at ±15 %, a triangle beyond |u′�
 WRENCH_SET = """\
 **What am I looking at?** Beyond the seed, in newtons: the set of body forces the
 real rotors can produce with 0 ≤ ωᵢ ≤ ω_max while the torques are held at zero
-(a zonotope; in the 3D scene at the left of the airframe, scaled). The dot is the
+(a zonotope; in the 3D scene above and right of the airframe, scaled). The dot is the
 hover point m·g; the margins say how much force is left in each direction while
 hovering — what designers size airframes by.
 """

@@ -1,8 +1,10 @@
 """uPlot helpers: series styles and convex polygons drawn as two x-monotone chains.
 
 uPlot (viser's fast chart) needs one ascending x array shared by all series, so
-a closed convex polygon is drawn as its upper and lower boundary sampled on a
-common x grid (NaN where a curve is undefined: uPlot leaves those points out).
+a closed convex polygon is drawn as two series on a common x grid: one up its left
+edge, along the top and down its right edge (each end x appears twice in the grid
+so the vertical end edges are drawn), the other along the bottom. NaN marks where a
+series is undefined; uPlot leaves those points out.
 """
 
 from __future__ import annotations
@@ -47,44 +49,78 @@ def set_scales(plot: Any, new: dict[str, Any]) -> None:
         plot.scales = new
 
 
-def chains(vertices: Mat) -> tuple[Mat, Mat, Mat, Mat]:
-    """Upper and lower boundary of a convex polygon: ``(x_up, y_up, x_low, y_low)``,
-    each sorted by x (vertices (k, 2) in any order around the polygon)."""
+def _walk(v: Mat, start: int, stop: int) -> Mat:
+    k = len(v)
+    return np.array([v[(start + j) % k] for j in range((stop - start) % k + 1)])
+
+
+def chains(vertices: Mat, *, tol: float = 1e-9) -> tuple[Mat, Mat, tuple[float, float],
+                                                         tuple[float, float]]:
+    """Boundary of a convex polygon as two x-monotone chains.
+
+    Returns ``(upper, lower, left, right)``: ``upper`` and ``lower`` are (m, 2) point
+    arrays with strictly increasing x from the left to the right end of the polygon;
+    ``left`` and ``right`` are the (low y, high y) of the vertical edge at each end (equal
+    when the end is a single vertex). Vertices (k, 2) may come in any order.
+    """
     v = np.asarray(vertices, dtype=float)
     centre = v.mean(axis=0)
-    order = np.argsort(np.arctan2(v[:, 1] - centre[1], v[:, 0] - centre[0]))
-    v = v[order]
-    i_min, i_max = int(np.argmin(v[:, 0])), int(np.argmax(v[:, 0]))
-    k = len(v)
-    # Counter-clockwise from the leftmost vertex to the rightmost is the lower chain.
-    low = [v[(i_min + j) % k] for j in range((i_max - i_min) % k + 1)]
-    up = [v[(i_max + j) % k] for j in range((i_min - i_max) % k + 1)]
-    low_a, up_a = np.array(low), np.array(up)[::-1]
-    return up_a[:, 0], up_a[:, 1], low_a[:, 0], low_a[:, 1]
+    v = v[np.argsort(np.arctan2(v[:, 1] - centre[1], v[:, 0] - centre[0]))]  # CCW
+    span = max(float(np.ptp(v[:, 0])), float(np.ptp(v[:, 1])), 1.0)
+    x0, x1 = float(v[:, 0].min()), float(v[:, 0].max())
+    at_left = np.flatnonzero(v[:, 0] <= x0 + tol * span)
+    at_right = np.flatnonzero(v[:, 0] >= x1 - tol * span)
+    bottom_left = int(at_left[np.argmin(v[at_left, 1])])
+    top_left = int(at_left[np.argmax(v[at_left, 1])])
+    bottom_right = int(at_right[np.argmin(v[at_right, 1])])
+    top_right = int(at_right[np.argmax(v[at_right, 1])])
+    lower = _walk(v, bottom_left, bottom_right)  # counter-clockwise along the bottom
+    upper = _walk(v, top_right, top_left)[::-1]  # and back along the top
+    left = (float(v[bottom_left, 1]), float(v[top_left, 1]))
+    right = (float(v[bottom_right, 1]), float(v[top_right, 1]))
+    return upper, lower, left, right
 
 
-def sample_chain(x: Mat, y: Mat, grid: Mat) -> Mat:
-    """``y(x)`` of a chain on ``grid`` (NaN outside the chain's x range)."""
-    out = np.interp(grid, x, y)
-    span = (grid < x[0] - 1e-12) | (grid > x[-1] + 1e-12)
-    out[span] = np.nan
+def _sample(chain: Mat, grid: Mat) -> Mat:
+    out = np.interp(grid, chain[:, 0], chain[:, 1])
+    out[(grid < chain[0, 0]) | (grid > chain[-1, 0])] = np.nan
     return out
 
 
 def polygon_grid(polygons: list[Mat], circles: list[float], *, extent: float,
                  samples: int = 121) -> Mat:
-    """Ascending x grid covering every polygon vertex and circle edge exactly."""
+    """Ascending x grid over ±``extent`` holding every polygon vertex and circle edge, with
+    each polygon's leftmost and rightmost x twice (for its vertical end edges)."""
     parts = [np.linspace(-extent, extent, samples)]
-    parts += [np.asarray(p, float)[:, 0] for p in polygons if p is not None and len(p)]
+    ends = []
+    for p in polygons:
+        if p is not None and len(p):
+            xs = np.asarray(p, float)[:, 0]
+            parts.append(xs)
+            ends += [float(xs.min()), float(xs.max())]
     parts += [np.array([-r, r]) for r in circles]
     grid = np.unique(np.concatenate(parts))
+    grid = np.sort(np.concatenate([grid, np.unique(ends)]))
     return grid[(grid >= -extent - 1e-9) & (grid <= extent + 1e-9)]
 
 
 def polygon_series(vertices: Mat, grid: Mat) -> tuple[Mat, Mat]:
-    """Upper and lower boundary of a convex polygon sampled on ``grid``."""
-    xu, yu, xl, yl = chains(vertices)
-    return sample_chain(xu, yu, grid), sample_chain(xl, yl, grid)
+    """The outline of a convex polygon on ``grid`` as two series (NaN outside it).
+
+    The first series runs up the left edge, along the top and down the right edge
+    (using the doubled end points of :func:`polygon_grid`); the second along the bottom.
+    """
+    upper, lower, left, right = chains(vertices)
+    up, low = _sample(upper, grid), _sample(lower, grid)
+    # (x, y at its first grid copy, y at the second, bottom y): up the left edge, down the right.
+    for x, first, second, bottom in ((upper[0, 0], left[0], left[1], left[0]),
+                                     (upper[-1, 0], right[1], right[0], right[0])):
+        idx = np.flatnonzero(np.abs(grid - x) <= 1e-12 * max(1.0, abs(x)))
+        if idx.size:
+            up[idx] = second
+            up[idx[0]] = first
+            low[idx] = bottom
+    return up, low
 
 
 def circle_series(radius: float, grid: Mat) -> tuple[Mat, Mat]:

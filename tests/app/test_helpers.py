@@ -48,20 +48,43 @@ def test_spin_arrow_turns_the_way_of_its_spin(q: int) -> None:
     assert meshes.spin_rgb(q) == (meshes.CCW_RGB if q < 0 else meshes.CW_RGB)
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.integers(min_value=3, max_value=12), st.floats(0.2, 3.0), st.floats(-1.0, 1.0))
-def test_polygon_chains_cover_a_regular_polygon(k: int, radius: float, phase: float) -> None:
+def _drawn_segments(grid: np.ndarray, *series: np.ndarray) -> np.ndarray:
+    segs = []
+    for y in series:
+        pts = np.column_stack([grid, y])[~np.isnan(y)]
+        segs += [(pts[k], pts[k + 1]) for k in range(len(pts) - 1)]
+    return np.array(segs)
+
+
+def _distance_to_segments(p: np.ndarray, segs: np.ndarray) -> float:
+    a, b = segs[:, 0], segs[:, 1]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
+                                                                1e-300), 0, 1)
+    return float(np.min(np.linalg.norm(a + t[:, None] * ab - p, axis=1)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(min_value=3, max_value=12), st.floats(0.2, 3.0),
+       st.sampled_from([0.0, np.pi / 4, np.pi / 6, np.pi / 2, 0.3]))
+def test_polygon_series_draw_every_edge(k: int, radius: float, phase: float) -> None:
+    """The two series together trace the whole outline, vertical end edges included
+    (squares at 45° and hexagons at 30° have them), and nothing outside it."""
     angles = phase + 2 * np.pi * np.arange(k) / k
     vertices = radius * np.column_stack([np.cos(angles), np.sin(angles)])
     grid = plots.polygon_grid([vertices], [], extent=radius * 1.2, samples=51)
+    assert np.all(np.diff(grid) >= 0)
     upper, lower = plots.polygon_series(vertices, grid)
-    inside = ~np.isnan(upper)
-    assert np.all(upper[inside] >= lower[inside] - 1e-9)
-    # Every vertex lies on one of the two chains at its own x.
-    for x, y in vertices:
-        i = int(np.argmin(np.abs(grid - x)))
-        assert min(abs(upper[i] - y), abs(lower[i] - y)) < 1e-9
-    # Outside the polygon's x range there is nothing.
+    segs = _drawn_segments(grid, upper, lower)
+    for i in range(k):
+        a, b = vertices[i], vertices[(i + 1) % k]
+        for t in (0.0, 0.25, 0.5, 0.75):
+            assert _distance_to_segments(a + t * (b - a), segs) < 1e-6 * radius
+    # Nothing cuts across the inside: every drawn segment lies on an edge.
+    edges = np.array([(vertices[i], vertices[(i + 1) % k]) for i in range(k)])
+    for a, b in segs:
+        for t in (0.0, 0.5, 1.0):
+            assert _distance_to_segments(a + t * (b - a), edges) < 1e-6 * radius
     assert np.all(np.isnan(upper[grid < vertices[:, 0].min() - 1e-9]))
 
 
