@@ -12,26 +12,39 @@ The interface (exact)::
 
 - ``build(session)`` is called once, when the browser tab connects, before the
   first ``update``. Create widgets inside ``with session.tab("Label"):`` (a tab
-  of the left-hand analysis panel, created on first use; pass ``order=`` to
-  place it) and scene nodes under a name prefix of your own
-  (``session.scene.add_*("/mypanel/...")``). Wrap every widget callback with
-  ``session.guarded(...)`` so an exception is shown in the page instead of
-  being lost (the server never dies from client input).
+  of the left-hand analysis panel, created on first use, in creation order;
+  panels may share a tab) and scene nodes under a name prefix of your own
+  (``session.scene.add_*("/mypanel/...")``; ``/airframe/...`` nodes move with the
+  body). Wrap every widget callback with ``session.guarded(fn)``: an exception is
+  shown in the page instead of being lost, a ``DesignError`` is shown as a
+  refusal, and callbacks fired while the session writes the design back into
+  widgets are skipped (the server never dies from client input).
 - ``update(session, design, previous)`` is called on the session's worker
   thread after every accepted design change (``previous`` is ``None`` on the
   first call), inside one ``client.atomic()`` batch together with every other
-  panel. It must be fast (it runs while a slider is dragged: the whole page
-  has ~30 ms at n = 6): compare ``design`` with ``previous`` and skip work whose
-  inputs did not change; assign to existing handles rather than re-creating
-  nodes; never block (long jobs such as simulations run on a thread of their
-  own and report back through their handles). ``session.analysis`` holds the
-  analysis bundle of ``design`` (``studio.analysis.summary.analyse`` when
-  available, computed once per update for all panels); read numbers from the
-  library, never compute physics in a panel.
+  panel, followed by one flush. It must be fast — it runs while a slider is
+  dragged and the whole page has ~30 ms at n = 6 (``session.timings`` records
+  each panel's share; ``bench/bench_app.py`` prints it): compare ``design`` with
+  ``previous`` and skip work whose inputs did not change; assign to existing
+  handles rather than re-creating nodes (creating a viser node costs ~1–2 ms);
+  never block: long jobs (simulations, sampling) run on a thread of their own,
+  keep only the latest request, and report back through their handles.
+  ``session.analysis`` is ``studio.analysis.summary.analyse(design)``, computed
+  once per redraw for all panels; read numbers from the library, never compute
+  physics in a panel.
 - Optional ``close(session)`` is called when the tab disconnects (stop threads).
-- To change the design from a panel (e.g. arm joint sliders), call
-  ``session.edit(section, **changes)``; a refused change shows its message and
-  keeps the previous design. ``session.design`` is the latest accepted design.
+
+Session API for panels: ``session.design`` (latest accepted design, which may
+be newer than the ``design`` being drawn), ``session.edit(section, source=widget,
+key=..., **changes)`` and ``session.propose(design_or_function, source=, key=)``
+(validated at once; a refusal shows its message and keeps the previous design;
+``source`` is the widget being edited, ``key`` merges a drag into one undo step),
+``session.add_sync(fn)`` (``fn(design, skip)`` writes the design into the panel's
+own design widgets after undo, reset, presets and uploads — do not do that in
+``update``), ``session.show_message(slot, text, kind="error"|"info"|"warning")`` /
+``session.clear_message(slot)``, ``session.syncing_widgets()`` (context in which
+widget assignments are not user edits), ``session.gui``, ``session.scene`` and
+``session.client`` (viser's per-client handles).
 
 Registering a panel is a one-line edit: append ``"module.path:ClassName"`` to
 :data:`PANELS` (the class is instantiated with no arguments per session). The
