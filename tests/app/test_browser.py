@@ -24,6 +24,12 @@ BUTTONS = ("Undo last change", "Reset to start design", "Upload design (.toml)",
            "Download design (.toml)")
 
 
+def text_input(page: Any, label: str) -> Any:
+    """The input of a viser text field (its <label> is not linked to the input)."""
+    return page.locator("label", has_text=label).locator(
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
+
+
 def session_of(studio: Any, index: int = 0) -> Any:
     return studio.wait_for_sessions(index + 1)[index]
 
@@ -54,7 +60,8 @@ def test_controls_exist(first_page: StudioPage) -> None:
     for tab in ("Readouts", "Constraints", "Efficiency", "Scene", "Arm"):
         assert page.get_by_role("tab", name=tab).count() == 1, tab
     # Per-rotor α/β inputs are for classes other than S1 only.
-    assert page.get_by_label("α_i (°)", exact=True).count() == 0
+    assert page.get_by_text("α_i (°)", exact=True).count() == 0
+    assert text_input(page, "α_i (°)").count() == 0
 
 
 def test_beta_entry_changes_scene_and_readouts(first_page: StudioPage, studio: Any) -> None:
@@ -103,6 +110,29 @@ def test_undo_returns_to_the_design_before_the_change(first_page: StudioPage,
     first_page.page.get_by_role("button", name="Undo last change").click()
     first_page.wait_for_hash_change(before_hash)
     assert session.design == load_preset("prototype")
+
+
+def test_other_classes_show_per_rotor_inputs(first_page: StudioPage, studio: Any) -> None:
+    page = first_page.page
+    session = session_of(studio)
+    before = first_page.status()["hash"]
+    page.get_by_label("Orientation class", exact=True).click()
+    page.get_by_role("option", name="Q1", exact=True).click()
+    first_page.wait_for_hash_change(before)
+    assert session.design.airframe.orientation_class == "Q1"
+    page.get_by_text("α_i (°)", exact=True).wait_for(timeout=20_000)
+    alpha = text_input(page, "α_i (°)")
+    assert alpha.input_value() == "90, -90, 90, -90, 90, -90"
+    before = first_page.status()["hash"]
+    alpha.fill("90, -90, 90, -90, 90, -80")
+    first_page.wait_for_hash_change(before)
+    assert session.design.airframe.alpha_deg == (90.0, -90.0, 90.0, -90.0, 90.0, -80.0)
+    design = session.design
+    alpha.fill("90, -90")
+    message = page.locator(".studio-message", has_text="airframe.alpha_deg")
+    message.wait_for(timeout=20_000)
+    assert "rotor_count = 6" in message.inner_text()
+    assert session.design == design
 
 
 def test_download_is_the_design_file(first_page: StudioPage, studio: Any) -> None:
