@@ -16,6 +16,11 @@ Each measurement follows 8 uncounted warm-up changes.
     event → the status line (written last, in the same atomic batch as every
     panel) has changed → the next animation frame has been drawn. Target:
     median ≤ 120 ms.
+(b′) Coalescing: a drag in the page (40 β values asked for at 60 Hz; software
+    WebGL in headless Chromium slows the page's own event rate) and a burst of 40
+    edits 4 ms apart straight into the session: the number of redraws (stale
+    values are dropped), whether the last value is drawn and how long after the
+    last input (server side).
 (c) The floor, measured the same way in the same run: a bare viser server with
     one number input whose callback writes an HTML element (viser's round trip
     with a trivial callback).
@@ -77,6 +82,25 @@ async ({label, values, watch, attr, pause}) => {
 """
 
 
+# Runs inside the page: a fast drag — ``values`` written to the entry every ``every`` ms
+# without waiting; returns Date.now() of the last input event.
+DRAG_JS = """
+async ({label, values, every}) => {
+  const lab = [...document.querySelectorAll('label')].find(l => l.textContent === label);
+  const input = document.getElementById(lab.htmlFor);
+  const setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
+  let last = 0;
+  for (const v of values) {
+    setter.call(input, String(v));
+    input.dispatchEvent(new Event('input', {bubbles: true}));
+    last = Date.now();
+    await new Promise(r => setTimeout(r, every));
+  }
+  return last;
+}
+"""
+
+
 def _median(xs: list[float]) -> float:
     xs = [x for x in xs if x == x]
     return statistics.median(xs) if xs else float("nan")
@@ -96,6 +120,16 @@ def _open(browser: Any, url: str, ready: str) -> Any:
 
 def _values(start: float, step: float, count: int) -> list[float]:
     return [round(start + step * (i + 1), 4) for i in range(count)]
+
+
+def _drag_result(session: Any, values: list[float], renders_before: int, last_input_s: float,
+                 started_s: float) -> dict[str, Any]:
+    shown = session.state.shown
+    record = session.state.records[-1]
+    return {"inputs": len(values), "renders": session.state.renders - renders_before,
+            "rate_hz": (len(values) - 1) / max(last_input_s - started_s, 1e-9),
+            "last_applied": shown is not None and shown.airframe.tilt_deg == values[-1],
+            "lag_ms": 1000 * (record.finished - last_input_s)}
 
 
 def studio_run(browser: Any, design: Any, repeats: int, panels: Any) -> dict[str, Any]:
@@ -124,6 +158,24 @@ def studio_run(browser: Any, design: Any, repeats: int, panels: Any) -> dict[str
                         "parts_ms": {k: _median([1000 * t.get(k, 0.0) for t in timings])
                                      for k in timings[0]} if timings else {},
                         "e2e_ms": _median(e2e), "count": len(timings)}
+        # A fast drag in the page: 40 values asked for at 60 Hz.
+        values = _values(design.airframe.tilt_deg, 0.25, 40)
+        renders = session.state.renders
+        t0 = time.time()
+        last_input_ms = page.evaluate(DRAG_JS, {"label": "β exact (°)", "values": values,
+                                                "every": 16})
+        session.state.wait_shown(timeout=20)
+        out["drag"] = _drag_result(session, values, renders, last_input_ms / 1000, t0)
+        # A burst straight into the session (faster than any redraw): 40 edits, 4 ms apart.
+        values = _values(design.airframe.tilt_deg + 10, 0.25, 40)
+        renders = session.state.renders
+        t0 = time.time()
+        for v in values:
+            session.edit("airframe", tilt_deg=v, key="bench.burst")
+            time.sleep(0.004)
+        last = time.time()
+        session.state.wait_shown(timeout=20)
+        out["burst"] = _drag_result(session, values, renders, last, t0)
         page.close()
     return out
 
@@ -192,6 +244,13 @@ def main() -> int:
             r = res[key]
             e2e = f"{r['e2e_ms']:15.1f}"
             print(f"n = {n:2d}, change of {key:5s}  {r['server_ms']:9.1f}{target:8d}{e2e}")
+    for n, res in ((6, r6), (12, r12)):
+        for kind, what in (("drag", "page drag"), ("burst", "server burst")):
+            d = res[kind]
+            print(f"{what:12s} n = {n:2d}: {d['inputs']} β values at {d['rate_hz']:.0f} Hz -> "
+                  f"{d['renders']} redraws; last value "
+                  f"{'drawn' if d['last_applied'] else 'NOT drawn'} {d['lag_ms']:.0f} ms "
+                  "after the last input")
     print(f"floor: viser round trip, trivial callback: {floor:.1f} ms "
           f"(before {floor_before:.1f}, after {floor_after:.1f})")
     e2e6 = _median([r6["beta"]["e2e_ms"], r6["L"]["e2e_ms"]])

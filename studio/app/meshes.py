@@ -73,7 +73,7 @@ def motor() -> MeshData:
 @cache
 def prop_disc() -> MeshData:
     """Thin propeller disc of radius :data:`PROP_RADIUS_M` in the rotor's x–y plane."""
-    disc = trimesh.creation.cylinder(radius=PROP_RADIUS_M, height=0.004, sections=48)
+    disc = trimesh.creation.cylinder(radius=PROP_RADIUS_M, height=0.004, sections=36)
     return _data(disc)
 
 
@@ -88,13 +88,13 @@ def spin_arrow(q: int) -> MeshData:
     tube_r = 0.006
     sweep = np.radians(260.0)
     start = np.radians(-40.0)
-    t = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    t = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
     profile = np.stack([radius + tube_r * np.cos(t), tube_r * np.sin(t)], axis=1)
     profile = np.vstack([profile, profile[:1]])
-    arc = trimesh.creation.revolve(profile, angle=sweep, sections=40)
+    arc = trimesh.creation.revolve(profile, angle=sweep, sections=28)
     arc.apply_transform(trimesh.transformations.rotation_matrix(start, [0, 0, 1]))
     end = start + sweep
-    head = trimesh.creation.cone(radius=0.018, height=0.045, sections=16)
+    head = trimesh.creation.cone(radius=0.018, height=0.045, sections=12)
     # Cone along +z → along the arc's tangent (+θ direction) at its end.
     tangent = np.array([-np.sin(end), np.cos(end), 0.0])
     align = trimesh.geometry.align_vectors([0, 0, 1], tangent)

@@ -37,6 +37,8 @@ class RenderRecord:
     """Sequence number of the rendered design (1 = the initial design)."""
     seconds: float
     """Wall time of the whole render (derivation + every panel + flush), s."""
+    finished: float = 0.0
+    """``time.time()`` when the render ended (s since the epoch)."""
 
 
 class DesignState:
@@ -221,5 +223,5 @@ class DesignState:
                 self._shown, self._shown_seq = design, seq
                 self._rendering = False
                 self.renders += 1
-                self.records.append(RenderRecord(seq=seq, seconds=elapsed))
+                self.records.append(RenderRecord(seq=seq, seconds=elapsed, finished=time.time()))
                 self._cond.notify_all()

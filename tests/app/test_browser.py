@@ -3,6 +3,7 @@ uploads. Tests in this module share one page and run in file order."""
 
 from __future__ import annotations
 
+import time
 import zipfile
 from typing import Any
 
@@ -206,5 +207,9 @@ def test_two_pages_keep_independent_designs(browser: Any, first_page: StudioPage
         assert second_page.errors == []
     finally:
         second_page.page.close()
-    studio_sessions_after = len(studio.sessions)
-    assert studio_sessions_after in (1, 2)  # the closed tab's session goes (asynchronously)
+    # The closed tab's session is dropped (its worker stopped); the first one stays.
+    deadline = time.monotonic() + 20
+    while len(studio.sessions) > 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert list(studio.sessions.values()) == [first]
+    assert second._closed

@@ -65,7 +65,7 @@ class AirframePanel:
 
     def build(self, session: Session) -> None:
         scene = session.scene
-        scene.add_grid("/ground", width=3.0, height=3.0, cell_size=0.25,
+        scene.add_grid("/ground", width=2.0, height=2.0, cell_size=0.25,
                        position=(0.0, 0.0, -0.45))
         scene.add_frame("/airframe", show_axes=False)
         scene.add_frame("/airframe/body_frame", axes_length=0.16, axes_radius=0.006)
