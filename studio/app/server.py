@@ -155,7 +155,8 @@ def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080) -> None:
             file=sys.stderr,
         )
     server = StudioServer(design, host=host, port=port)
-    print(f"studio: serving “{design.name}” at {server.url}  (Ctrl-C to stop)", flush=True)
+    local = "" if host not in ("0.0.0.0", "::") else f" (on this machine: http://127.0.0.1:{server.port})"
+    print(f"studio: serving “{design.name}” at {server.url}{local}  (Ctrl-C to stop)", flush=True)
     try:
         while True:
             time.sleep(3600)

@@ -71,6 +71,7 @@ class Session:
         """Accepted design, undo stack and render worker."""
         self._tabs: dict[str, viser.GuiTabHandle] = {}
         self._syncs: list[Callable[[Design, object], None]] = []
+        self._timers: dict[str, threading.Timer] = {}
         self.panels: list[Panel] = []
         """Panel instances of this session, in update order."""
         self.timings: deque[dict[str, float]] = deque(maxlen=500)
@@ -127,6 +128,23 @@ class Session:
             if accepted:
                 self.sync_widgets(self.state.design)
             return accepted
+
+    def debounce(self, key: str, fn: Callable[[], None], *, delay_s: float = 0.3) -> None:
+        """Run ``fn()`` once no call with the same ``key`` came for ``delay_s`` seconds.
+
+        For expensive work that should wait until a slider drag settles (sampling a
+        workspace, re-planning a trajectory); ``fn`` runs on a timer thread, guarded.
+        """
+        with self._lock:
+            old = self._timers.pop(key, None)
+            if old is not None:
+                old.cancel()
+            if self._closed:
+                return
+            timer = threading.Timer(delay_s, self.guarded(fn))
+            timer.daemon = True
+            self._timers[key] = timer
+            timer.start()
 
     def add_sync(self, sync: Callable[[Design, object], None]) -> None:
         """Register ``sync(design, skip)``: write ``design`` into a panel's own design widgets
@@ -220,6 +238,10 @@ class Session:
     def close(self) -> None:
         """Stop the worker and the panels (the tab has gone)."""
         self._closed = True
+        with self._lock:
+            for timer in self._timers.values():
+                timer.cancel()
+            self._timers.clear()
         self.state.close()
         for panel in self.panels:
             closer = getattr(panel, "close", None)

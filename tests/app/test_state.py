@@ -132,3 +132,26 @@ def test_worker_survives_a_failing_render(proto: Design) -> None:
     assert [str(e) for e in errors] == ["boom"]
     assert calls[-1] == 41.0
     assert state.records[-1].seq == state.seq
+
+
+def test_session_debounce_runs_once_after_the_drag_settles() -> None:
+    """``Session.debounce`` (used by panels for expensive work) fires once, for the last call."""
+    from studio.app.session import Session
+
+    calls: list[int] = []
+
+    class Stub:  # just what Session.debounce needs
+        def __init__(self) -> None:
+            self._lock = threading.RLock()
+            self._timers: dict[str, threading.Timer] = {}
+            self._closed = False
+
+        def guarded(self, fn: object) -> object:
+            return fn
+
+    stub = Stub()
+    for k in range(5):
+        Session.debounce(stub, "work", lambda k=k: calls.append(k), delay_s=0.05)  # type: ignore[arg-type]
+    deadline = threading.Event()
+    deadline.wait(0.4)
+    assert calls == [4]

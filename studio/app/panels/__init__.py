@@ -41,7 +41,9 @@ key=..., **changes)`` and ``session.propose(design_or_function, source=, key=)``
 ``source`` is the widget being edited, ``key`` merges a drag into one undo step),
 ``session.add_sync(fn)`` (``fn(design, skip)`` writes the design into the panel's
 own design widgets after undo, reset, presets and uploads — do not do that in
-``update``), ``session.show_message(slot, text, kind="error"|"info"|"warning")`` /
+``update``), ``session.debounce(key, fn, delay_s=0.3)`` (run ``fn`` once a drag has settled:
+the place for expensive work that need not follow every slider step),
+``session.show_message(slot, text, kind="error"|"info"|"warning")`` /
 ``session.clear_message(slot)``, ``session.syncing_widgets()`` (context in which
 widget assignments are not user edits), ``session.gui``, ``session.scene`` and
 ``session.client`` (viser's per-client handles).
