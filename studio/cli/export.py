@@ -63,29 +63,28 @@ def _summary(validation: dict[str, Any]) -> str:
 
 
 class _Progress:
-    """Progress on stderr for multi-format exports (rich; silent for one format)."""
+    """Progress on stderr for multi-format exports (tqdm, as ``studio simulate``; silent for one
+    format)."""
 
     def __init__(self, total: int) -> None:
         self._bar: Any = None
         if total > 1:
-            from rich.console import Console
-            from rich.progress import Progress
+            from tqdm import tqdm
 
-            self._bar = Progress(console=Console(stderr=True), transient=True)
-            self._task = self._bar.add_task("exporting", total=total + 1)
+            self._bar = tqdm(total=total + 1, desc="exporting", file=sys.stderr, leave=False)
 
     def __enter__(self) -> _Progress:
-        if self._bar is not None:
-            self._bar.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._bar is not None:
-            self._bar.stop()
+            self._bar.close()
 
     def __call__(self, step: str, done: int, total: int) -> None:
         if self._bar is not None:
-            self._bar.update(self._task, completed=done, description=f"export {step}")
+            self._bar.set_description(f"export {step}")
+            self._bar.n = done
+            self._bar.refresh()
 
 
 def run(args: argparse.Namespace) -> int:
