@@ -90,6 +90,19 @@ def _parm(lines: list[str]) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
+def _planar_lines(s: dict[str, float]) -> list[str]:
+    """Header lines on the forward/right normalisation."""
+    if s["planar_ratio"] <= 0:
+        return ["--   forward, right: this design produces no planar force (factors 0);"]
+    return [
+        f"--   forward, right: one unit = {sig(s['forward_N'], 5)} N = rho x the throttle unit,",
+        f"--     rho = {num(s['planar_ratio'], 4)}: the horizontal/vertical force ratio reachable",
+        "--     in every direction with no rotor below zero (the circle inscribed in the",
+        "--     zero-torque force polygon, the seed's c_p = 1/2 scaling). ArduPilot",
+        "--     multiplies them by throttle, so full stick never drives a rotor to zero;",
+    ]
+
+
 def _lua_header(design: Design, f: MixerFactors, title: str) -> list[str]:
     s = f.scales
     return [
@@ -107,8 +120,7 @@ def _lua_header(design: Design, f: MixerFactors, title: str) -> list[str]:
         "-- from the minimum-norm inverse A+ of the studio's allocation):",
         "--   throttle: largest factor 1, so full throttle drives no motor past 1;",
         f"--     one unit = {sig(s['throttle_N'], 5)} N of upward force;",
-        "--   forward, right: the same newtons per unit as throttle (ArduPilot multiplies",
-        "--     them by throttle: 1 asks for a horizontal force equal to the vertical one);",
+        *_planar_lines(s),
         "--   roll, pitch, yaw: each scaled so its largest |factor| is 0.5, like ArduPilot's",
         f"--     standard frames; one unit = {sig(s['roll_Nm'], 5)} / {sig(s['pitch_Nm'], 5)} / "
         f"{sig(s['yaw_Nm'], 5)} N*m.",

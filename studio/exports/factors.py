@@ -21,10 +21,15 @@ fractions (ω²/ω_max²) per unit command, normalised so that
 
 * **throttle**: the largest factor is 1, so full throttle drives no motor past 1;
   one throttle unit is ``throttle_N`` newtons of upward force;
-* **forward / right**: the same newtons per unit as throttle (``throttle_N``), so
-  forward and right are comparable with each other and ``forward = 1`` asks for a
-  horizontal force equal to the vertical one (ArduPilot multiplies forward and right
-  by throttle, mimicking lean angle: the command is the horizontal/vertical ratio);
+* **forward / right**: one unit is ``ρ·throttle_N`` newtons, where ρ
+  (:func:`planar_ratio`) is the largest horizontal/vertical force ratio the
+  minimum-norm allocation reaches in *every* planar direction without any rotor
+  going below zero — the circle inscribed in the zero-torque force polygon (the
+  seed's c_p = ½ scaling of its FULLY_ACT firmware, §6.4.2). ArduPilot multiplies
+  forward and right by throttle, so full stick in any direction at any throttle
+  asks for at most ρ times the vertical force: it never drives a rotor into its
+  lower limit, where one-way motors would clip and couple into roll and pitch.
+  Forward and right share the scale, so they stay comparable with each other;
 * **roll / pitch / yaw**: each axis separately, so its largest |factor| is 0.5 —
   ArduPilot's own normalisation of its standard frames — one unit is
   ``roll_Nm`` / ``pitch_Nm`` / ``yaw_Nm`` newton-metres.
@@ -152,6 +157,21 @@ def command_wrench_frd(alloc: Allocation, squared_speeds: Mat) -> Mat:
     return COMMAND_FLU @ flu
 
 
+def planar_ratio(physical: Mat) -> float:
+    """ρ = min_i thr_i / ‖(fwd_i, right_i)‖ over the rotors (0 without planar authority).
+
+    ``physical`` is :func:`command_columns` (ω² per newton of throttle, forward and
+    right). A planar command of ratio ρ in direction θ needs ω² = F_z·(thr + ρ·(cos θ·fwd
+    + sin θ·right)), which stays ≥ 0 for every θ exactly when ρ ≤ thr_i/‖(fwd_i, right_i)‖.
+    """
+    thr = physical[:, 3]
+    planar = np.hypot(physical[:, 4], physical[:, 5])
+    if not np.any(planar > 1e-12 * np.max(np.abs(thr))):
+        return 0.0
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.where(planar > 0, thr / planar, np.inf)))
+
+
 def _normalise(physical: Mat, omega_max_sq: float) -> tuple[Mat, dict[str, float]]:
     factors = np.zeros_like(physical)
     scales: dict[str, float] = {}
@@ -160,10 +180,12 @@ def _normalise(physical: Mat, omega_max_sq: float) -> tuple[Mat, dict[str, float
     if top <= 0:
         raise ValueError("the design cannot produce upward thrust (throttle column of A⁺ ≤ 0)")
     newton_per_unit = omega_max_sq / top
+    rho = planar_ratio(physical)
+    scales["planar_ratio"] = rho
     for k, name in enumerate(COMMANDS):
         col = physical[:, k]
         if name in ("throttle", "forward", "right"):
-            per_unit = newton_per_unit
+            per_unit = newton_per_unit * (1.0 if name == "throttle" else rho)
             scales[f"{name}_N"] = per_unit
         else:
             peak = float(np.max(np.abs(col)))

@@ -258,9 +258,11 @@ def check_lua_matrix(text: str, n: int) -> tuple[dict[str, Any], np.ndarray]:
 # --- 1. mixing round trip ------------------------------------------------------------------------
 
 def _scale_vector(design: Design) -> np.ndarray:
+    """Size of one unit of each command (N·m, N); 1 for an axis the design cannot produce."""
     s = mixer_factors(design).scales
-    return np.array([s["roll_Nm"], s["pitch_Nm"], s["yaw_Nm"], s["throttle_N"], s["forward_N"],
-                     s["right_N"]])
+    v = np.array([s["roll_Nm"], s["pitch_Nm"], s["yaw_Nm"], s["throttle_N"], s["forward_N"],
+                  s["right_N"]])
+    return np.where(v > 0, v, 1.0)
 
 
 def check_mixing_round_trip(

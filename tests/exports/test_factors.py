@@ -20,10 +20,17 @@ def test_normalisation_laws_hold_for_any_design(design) -> None:
     assert np.max(f.column("throttle")) == pytest.approx(1.0)
     for name in ("roll", "pitch", "yaw"):
         assert np.max(np.abs(f.column(name))) == pytest.approx(0.5)
-    # forward/right use the throttle's newtons per unit: factor ratio = physical ratio
-    k_thr, k_fwd = COMMANDS.index("throttle"), COMMANDS.index("forward")
+    # forward/right: ρ times the throttle's newtons per unit: factor ratio = ρ·physical ratio
+    k_thr, k_fwd, k_right = (COMMANDS.index(c) for c in ("throttle", "forward", "right"))
+    rho = f.scales["planar_ratio"]
     np.testing.assert_allclose(f.factors[:, k_fwd] / np.max(f.factors[:, k_thr]),
-                               f.physical[:, k_fwd] / np.max(f.physical[:, k_thr]), atol=1e-9)
+                               rho * f.physical[:, k_fwd] / np.max(f.physical[:, k_thr]), atol=1e-9)
+    # full stick in any planar direction at any throttle keeps every rotor ≥ 0, tightly
+    theta = np.linspace(0.0, 2 * np.pi, 721)
+    outputs = (f.factors[:, [k_thr]] + np.cos(theta) * f.factors[:, [k_fwd]]
+               + np.sin(theta) * f.factors[:, [k_right]])
+    assert outputs.min() >= -1e-9
+    assert outputs.min() == pytest.approx(0.0, abs=1e-4)
     # one unit of every command is the documented size of wrench on the studio's A
     a = np.asarray(allocation(design).matrix)
     units = [f.scales[f"{c}_Nm"] if c in ("roll", "pitch", "yaw") else f.scales[f"{c}_N"]
@@ -31,6 +38,14 @@ def test_normalisation_laws_hold_for_any_design(design) -> None:
     for k in range(6):
         wrench = a @ (f.factors[:, k] * f.max_speed_rad_s ** 2)
         np.testing.assert_allclose(wrench, units[k] * COMMAND_FLU[k], atol=1e-6 * units[k])
+
+
+def test_planar_scale_is_the_seeds_c_p_half_circle_on_the_prototype() -> None:
+    # §6.4.2: the hexrotor's force triangle has its inscribed circle at (F/F_z)² = tan²β/4
+    f = mixer_factors(load("prototype"))
+    assert f.scales["planar_ratio"] == pytest.approx(np.tan(np.pi / 6) / 2, rel=1e-9)
+    assert f.scales["forward_N"] == pytest.approx(f.scales["planar_ratio"] * f.scales["throttle_N"])
+    assert mixer_factors(load("hexa-x")).scales["planar_ratio"] == 0.0
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -12,8 +12,7 @@
 -- from the minimum-norm inverse A+ of the studio's allocation):
 --   throttle: largest factor 1, so full throttle drives no motor past 1;
 --     one unit = 101.25 N of upward force;
---   forward, right: the same newtons per unit as throttle (ArduPilot multiplies
---     them by throttle: 1 asks for a horizontal force equal to the vertical one);
+--   forward, right: this design produces no planar force (factors 0);
 --   roll, pitch, yaw: each scaled so its largest |factor| is 0.5, like ArduPilot's
 --     standard frames; one unit = 6.9609 / 8.0378 / 0.78722 N*m.
 -- omega_max = 750 rad/s; hover throttle = 0.2325.

@@ -12,8 +12,11 @@
 -- from the minimum-norm inverse A+ of the studio's allocation):
 --   throttle: largest factor 1, so full throttle drives no motor past 1;
 --     one unit = 87.685 N of upward force;
---   forward, right: the same newtons per unit as throttle (ArduPilot multiplies
---     them by throttle: 1 asks for a horizontal force equal to the vertical one);
+--   forward, right: one unit = 25.312 N = rho x the throttle unit,
+--     rho = 0.2887: the horizontal/vertical force ratio reachable
+--     in every direction with no rotor below zero (the circle inscribed in the
+--     zero-torque force polygon, the seed's c_p = 1/2 scaling). ArduPilot
+--     multiplies them by throttle, so full stick never drives a rotor to zero;
 --   roll, pitch, yaw: each scaled so its largest |factor| is 0.5, like ArduPilot's
 --     standard frames; one unit = 7.8956 / 9.117 / 8.208 N*m.
 -- omega_max = 750 rad/s; hover throttle = 0.3565.
