@@ -9,12 +9,18 @@ position, attitude, rotor speeds with their limits and the rotor wrench.
 Scene tree (per client)::
 
     /simulate/vehicle               moved to the simulated pose during playback
-    /simulate/vehicle/hub, rotor_i  a translucent copy of the airframe (spin colours)
-    /simulate/path, /simulate/ref   flown path and reference path
+    /simulate/vehicle/hub, rotor_i  a translucent copy of the flown airframe (spin colours)
+    /simulate/path, /simulate/ref   flown path and reference path (drawn once per run)
 
-The panel only reads the library (``run_scenario``, the result arrays); ``update`` is
-cheap: it redraws the translucent vehicle only when the rotor geometry changed and marks
-results of an older design as stale.
+The playback vehicle is drawn lazily, the first time a result is played back or scrubbed,
+with the geometry of the design that was flown (``result.design``); a later result only
+moves, recolours or rescales its existing rotor nodes (and adds or removes rotors when the
+count differs). It is shown only during playback (playing, paused mid-flight, or placed by
+the time slider) and hidden before any playback, when a playback reaches its end and when a
+new run starts, so it never sits on top of the static airframe otherwise.
+
+``update`` never touches the 3D scene: a design change only marks the results as stale
+(the verdict is re-sent only when that flag changes), so it costs microseconds.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import html
 import threading
 import time
 import traceback
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -172,6 +179,82 @@ class SimulationJob:
             self.done.set()
 
 
+class PlaybackVehicle:
+    """The translucent vehicle of the playback, created on first use, then edited in place.
+
+    Nothing is added to the scene until :meth:`draw` is first called; later calls only
+    assign poses, colours and scales to the existing nodes (viser skips unchanged values)
+    and add or remove rotor nodes only when the rotor count differs.
+    """
+
+    def __init__(self, scene: Any) -> None:
+        self._scene = scene
+        self.root: Any = None
+        """``/simulate/vehicle`` frame once drawn (``None`` before)."""
+        self.rotors: list[Any] = []
+        """Rotor frames ``/simulate/vehicle/rotor_i``."""
+        self._discs: list[Any] = []
+        self._design: Design | None = None
+        self._lock = threading.RLock()
+
+    @property
+    def drawn(self) -> bool:
+        """True once the vehicle's nodes exist."""
+        return self.root is not None
+
+    def draw(self, design: Design) -> None:
+        """Give the vehicle the rotor geometry of ``design`` (creating nodes on first use)."""
+        with self._lock:
+            if design == self._design:
+                return
+            self._design = design
+            scene = self._scene
+            if self.root is None:
+                self.root = scene.add_frame("/simulate/vehicle", show_axes=True,
+                                            axes_length=0.12, axes_radius=0.005, visible=False)
+                hub = meshes.hub()
+                scene.add_mesh_simple("/simulate/vehicle/hub", hub.vertices, hub.faces,
+                                      color=GHOST_RGB, opacity=0.6)
+            geo = rotor_geometry(design)
+            n = geo.rotor_count
+            while len(self.rotors) > n:
+                self._discs.pop().remove()
+                self.rotors.pop().remove()
+            disc = meshes.prop_disc()
+            for i in range(len(self.rotors), n):
+                base = f"/simulate/vehicle/rotor_{i + 1}"
+                self.rotors.append(scene.add_frame(base, show_axes=False))
+                self._discs.append(scene.add_mesh_simple(
+                    f"{base}/disc", disc.vertices, disc.faces,
+                    color=meshes.spin_rgb(int(geo.spin[i])), opacity=0.45))
+            # Disc size as in the airframe panel: 13-inch, shrunk when neighbours would overlap.
+            spacing = design.airframe.cross_span_m * np.sin(np.pi / n)
+            scale = float(min(1.0, 0.47 * spacing / meshes.PROP_RADIUS_M))
+            for i in range(n):
+                self.rotors[i].position = geo.positions_m[i]
+                self.rotors[i].wxyz = _wxyz(geo.rotations[i])
+                self._discs[i].color = meshes.spin_rgb(int(geo.spin[i]))
+                self._discs[i].scale = (scale, scale, 1.0)
+
+    def place(self, position: Mat, wxyz: Mat) -> None:
+        """Move the (drawn) vehicle to ``position`` (3,) m with attitude ``wxyz`` (4,)."""
+        with self._lock:
+            if self.root is not None:
+                self.root.position = position
+                self.root.wxyz = wxyz
+
+    @property
+    def visible(self) -> bool:
+        """Whether the vehicle is shown."""
+        return self.root is not None and bool(self.root.visible)
+
+    @visible.setter
+    def visible(self, visible: bool) -> None:
+        with self._lock:
+            if self.root is not None:
+                self.root.visible = visible
+
+
 class SimulatePanel:
     """Scenario runs, their plots and a 3D playback (see the module docstring)."""
 
@@ -182,12 +265,12 @@ class SimulatePanel:
         self._playing = threading.Event()
         self._closed = False
         self._lock = threading.Lock()
-        self._geometry_key: tuple[Any, ...] | None = None
-        self._rotor_nodes: list[Any] = []
+        self._vehicle: PlaybackVehicle | None = None
         self._moving_slider = False
         self._rotor_plot: Any = None
         self._rotor_n = 0
         self._design_seen: Design | None = None
+        self._stale = False
 
     # -- build -----------------------------------------------------------------------------
 
@@ -212,95 +295,43 @@ class SimulatePanel:
                                           initial_value=next(iter(SPEEDS)), order=7.0)
             self.time_slider = gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0, disabled=True,
                                               order=8.0)
-            x0 = np.array([0.0, 1.0])
-            self.position_plot = gui.add_uplot(
-                (x0,) * 7,
-                ({"label": "t (s)"},
-                 *[plots.series(c, plots.PALETTE[i]) for i, c in enumerate("xyz")],
-                 *[plots.series(f"{c} ref", plots.PALETTE[i], dash=[5, 4], width=1.0)
-                   for i, c in enumerate("xyz")]),
-                title="Position (m), seed Fig 6.12", aspect=1.6, scales=plots.scales(),
-                axes=({"label": "t (s)"}, {"label": "m"}), order=10.0)
-            self.attitude_plot = gui.add_uplot(
-                (x0,) * 7,
-                ({"label": "t (s)"},
-                 *[plots.series(c, plots.PALETTE[i]) for i, c in
-                   enumerate(("roll", "pitch", "yaw"))],
-                 *[plots.series(f"{c} ref", plots.PALETTE[i], dash=[5, 4], width=1.0)
-                   for i, c in enumerate(("roll", "pitch", "yaw"))]),
-                title="Attitude (rad), seed Fig 6.12", aspect=1.6, scales=plots.scales(),
-                axes=({"label": "t (s)"}, {"label": "rad"}), order=11.0)
-            self.wrench_plot = gui.add_uplot(
-                (x0,) * 7,
-                ({"label": "t (s)"},
-                 *[plots.series(c, plots.PALETTE[i]) for i, c in
-                   enumerate(("Fx (N)", "Fy (N)", "Fz (N)", "Mx (N·m)", "My (N·m)",
-                              "Mz (N·m)"))]),
-                title="Rotor wrench A·(ω∘ω), body frame, seed Fig 6.14", aspect=1.6,
-                scales=plots.scales(), axes=({"label": "t (s)"}, {"label": "N, N·m"}),
-                order=13.0)
+            self.position_plot = _chart(gui, "xyz", "Position (m), seed Fig 6.12", "m", 10.0,
+                                        refs=True)
+            self.attitude_plot = _chart(gui, ("roll", "pitch", "yaw"),
+                                        "Attitude (rad), seed Fig 6.12", "rad", 11.0, refs=True)
+            self.wrench_plot = _chart(
+                gui, ("Fx (N)", "Fy (N)", "Fz (N)", "Mx (N·m)", "My (N·m)", "Mz (N·m)"),
+                "Rotor wrench A·(ω∘ω), body frame, seed Fig 6.14", "N, N·m", 13.0)
         self._make_rotor_plot(session, session.design.airframe.rotor_count)
         self.scenario.on_update(session.guarded(lambda _e: self._scenario_changed()))
         self.run_button.on_click(session.guarded(lambda _e: self._start()))
         self.cancel_button.on_click(session.guarded(lambda _e: self._cancel()))
         self.play_button.on_click(session.guarded(lambda _e: self._toggle_play()))
         self.time_slider.on_update(session.guarded(lambda _e: self._scrub()))
-        scene = session.scene
-        self._vehicle = scene.add_frame("/simulate/vehicle", show_axes=True, axes_length=0.12,
-                                        axes_radius=0.005, visible=False)
-        hub = meshes.hub()
-        scene.add_mesh_simple("/simulate/vehicle/hub", hub.vertices, hub.faces,
-                              color=GHOST_RGB, opacity=0.6)
-        self._draw_vehicle(session, session.design)
+        self._vehicle = PlaybackVehicle(session.scene)  # no scene node until a playback
 
     def _make_rotor_plot(self, session: Session, n: int) -> None:
         if self._rotor_plot is not None:
             self._rotor_plot.remove()
-        x0 = np.array([0.0, 1.0])
+        limits = [plots.series(c, "#000000", dash=[6, 4], width=1.0) for c in ("0", "ω_max")]
         with session.tab("Simulate"):
-            self._rotor_plot = session.gui.add_uplot(
-                (x0,) * (n + 3),
-                ({"label": "t (s)"},
-                 *[plots.series(f"ω{i + 1}", plots.PALETTE[i % len(plots.PALETTE)])
-                   for i in range(n)],
-                 plots.series("0", "#000000", dash=[6, 4], width=1.0),
-                 plots.series("ω_max", "#000000", dash=[6, 4], width=1.0)),
-                title="Rotor speeds (rad/s) with limits, seed Fig 6.13", aspect=1.6,
-                scales=plots.scales(), axes=({"label": "t (s)"}, {"label": "rad/s"}),
-                order=12.0)
+            self._rotor_plot = _chart(session.gui, [f"ω{i + 1}" for i in range(n)],
+                                      "Rotor speeds (rad/s) with limits, seed Fig 6.13", "rad/s",
+                                      12.0, extra=limits)
         self._rotor_n = n
-
-    def _draw_vehicle(self, session: Session, design: Design) -> None:
-        """(Re)draw the translucent rotors of the playback vehicle when the geometry changed."""
-        a = design.airframe
-        key = (a.rotor_count, a.orientation_class, a.tilt_deg, a.alpha_sign, a.spin_q1,
-               a.cross_span_m, a.alpha_deg, a.beta_deg, a.spin)
-        if key == self._geometry_key:
-            return
-        self._geometry_key = key
-        for node in self._rotor_nodes:
-            node.remove()
-        self._rotor_nodes = []
-        geo = rotor_geometry(design)
-        disc = meshes.prop_disc()
-        scene = session.scene
-        for i in range(geo.rotor_count):
-            frame = scene.add_frame(
-                f"/simulate/vehicle/rotor_{i + 1}", show_axes=False,
-                position=tuple(geo.positions_m[i]), wxyz=_wxyz(geo.rotations[i]))
-            scene.add_mesh_simple(f"/simulate/vehicle/rotor_{i + 1}/disc", disc.vertices,
-                                  disc.faces, color=meshes.spin_rgb(int(geo.spin[i])),
-                                  opacity=0.45)
-            self._rotor_nodes.append(frame)
 
     # -- update ----------------------------------------------------------------------------
 
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        """Mark shown results stale when ``design`` is not the one flown; no scene work."""
         self._design_seen = design
-        self._draw_vehicle(session, design)
         result = self._result
-        if result is not None and previous is not None and design != previous:
-            self.verdict.content = verdict_html(result, stale=design != result.design)
+        if result is None:
+            return
+        stale = design != result.design
+        if stale != self._stale:
+            self._stale = stale
+            self.verdict.content = verdict_html(result, stale=stale)
 
     def close(self, session: Session) -> None:
         self._closed = True
@@ -323,6 +354,7 @@ class SimulatePanel:
             design = session.design
             job = SimulationJob(design, self.scenario.value, float(self.duration.value))
             self._job = job
+        self._hide_vehicle()
         self.run_button.disabled = True
         self.cancel_button.visible = True
         self.progress.value = 0.0
@@ -357,8 +389,11 @@ class SimulatePanel:
         self._show(job.result)
 
     def _show(self, result: ScenarioResult) -> None:
+        """Plot ``result``, draw its paths and enable playback (the vehicle stays hidden)."""
         session = self._session
         assert session is not None
+        self._playing.clear()
+        self._hide_vehicle()
         self._result = result
         data = chart_data(result)
         n = result.sim.rotor_speeds.shape[1]
@@ -368,8 +403,8 @@ class SimulatePanel:
         self.attitude_plot.data = data["attitude"]
         self._rotor_plot.data = data["rotors"]
         self.wrench_plot.data = data["wrench"]
-        stale = self._design_seen is not None and self._design_seen != result.design
-        self.verdict.content = verdict_html(result, stale=stale)
+        self._stale = self._design_seen is not None and self._design_seen != result.design
+        self.verdict.content = verdict_html(result, stale=self._stale)
         sim = result.sim
         end = float(sim.t[-1])
         self._moving_slider = True
@@ -388,19 +423,25 @@ class SimulatePanel:
             scene.add_spline_catmull_rom("/simulate/ref", sim.reference.position[k],
                                          color=(120, 120, 120), thickness=0.003,
                                          segments=int(k.size))
-        self._vehicle.visible = True
-        self._pose_at(0.0)
 
     # -- playback --------------------------------------------------------------------------
 
-    def _pose_at(self, time_s: float) -> None:
-        result = self._result
-        if result is None:
+    def _hide_vehicle(self) -> None:
+        if self._vehicle is not None:
+            self._vehicle.visible = False
+
+    def _pose_at(self, time_s: float, result: ScenarioResult | None = None) -> None:
+        """Show the playback vehicle at its pose at ``time_s`` of ``result`` (default: the
+        shown result; nothing if ``result`` is no longer the shown one)."""
+        result = result or self._result
+        vehicle = self._vehicle
+        if result is None or vehicle is None or result is not self._result:
             return
+        vehicle.draw(result.design)  # in place; creates the nodes on first use
         sim = result.sim
         i = sample_at(sim.t, time_s)
-        self._vehicle.position = tuple(float(v) for v in sim.states[i, 0:3])
-        self._vehicle.wxyz = tuple(float(v) for v in sim.states[i, 6:10])
+        vehicle.place(sim.states[i, 0:3], sim.states[i, 6:10])
+        vehicle.visible = True
 
     def _scrub(self) -> None:
         if self._moving_slider:
@@ -430,22 +471,41 @@ class SimulatePanel:
             start_sim = 0.0
         speed = SPEEDS.get(self.speed.value, 1.0)
         start_wall = time.perf_counter()
+        finished = False
         while self._playing.is_set() and not self._closed and self._result is result:
             now = start_sim + (time.perf_counter() - start_wall) * speed
             if now >= end:
                 now = end
-            self._pose_at(now)
+            self._pose_at(now, result)
             self._moving_slider = True
             try:
                 self.time_slider.value = round(now, 2)
             finally:
                 self._moving_slider = False
             if now >= end:
+                finished = True
                 break
             time.sleep(FRAME_S)
+        if finished and self._result is result:
+            self._hide_vehicle()  # off the static airframe once the flight has been shown
         self._playing.clear()
         if not self._closed:
             self.play_button.label = "Play"
+
+
+def _chart(gui: Any, names: Sequence[str], title: str, unit: str, order: float, *,
+           refs: bool = False, extra: Sequence[dict[str, Any]] = ()) -> Any:
+    """A uPlot chart against t (s): one series per name (dashed "ref" twins if ``refs``)."""
+    colours = [plots.PALETTE[i % len(plots.PALETTE)] for i in range(len(names))]
+    series = [plots.series(c, colours[i]) for i, c in enumerate(names)]
+    if refs:
+        series += [plots.series(f"{c} ref", colours[i], dash=[5, 4], width=1.0)
+                   for i, c in enumerate(names)]
+    series += list(extra)
+    return gui.add_uplot((np.array([0.0, 1.0]),) * (len(series) + 1),
+                         ({"label": "t (s)"}, *series), title=title, aspect=1.6,
+                         scales=plots.scales(), axes=({"label": "t (s)"}, {"label": unit}),
+                         order=order)
 
 
 def _wxyz(rotation: Mat) -> tuple[float, float, float, float]:
