@@ -13,12 +13,17 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from studio.arrays import readonly
 from studio.design import Design
+from studio.design.manipulator import Manipulator
 from studio.manipulator.arm import arm_model, link_frames
 from studio.manipulator.hover import hover_check, payload_limit
 from studio.manipulator.newton_euler import static_base_wrench
 from studio.manipulator.workspace import mass_points
+
+Vec = NDArray[np.float64]
 
 
 def _r(x: float) -> float:
@@ -27,6 +32,23 @@ def _r(x: float) -> float:
 
 def _rs(v: Any) -> list[float]:
     return [_r(x) for x in np.asarray(v, dtype=float).ravel()]
+
+
+@lru_cache(maxsize=64)
+def _arm_statics(section: Manipulator) -> tuple[Vec, Vec, Vec, Vec]:
+    """What the posed arm alone implies, independent of the airframe (cached by section).
+
+    (base wrench (6,) N/N·m, its change per kg of payload (6,), the arm's mass moment
+    Σ m_i·p_i (3,) kg·m, tool position (3,) m) — so a tilt or span edit re-runs only hover.
+    """
+    arm = arm_model(section)
+    q = arm.q_default
+    wrench = static_base_wrench(arm, q)
+    per_kg = -(static_base_wrench(arm, q, payload_kg=1.0) - static_base_wrench(arm, q,
+                                                                               payload_kg=0.0))
+    moment, tool = mass_points(arm, q[None, :])
+    return (readonly(wrench, float), readonly(per_kg, float), readonly(moment[0], float),
+            readonly(tool[0], float))
 
 
 @lru_cache(maxsize=64)
@@ -49,14 +71,11 @@ def manipulator_report(design: Design) -> dict[str, Any]:
         }
     arm = arm_model(design)
     q = arm.q_default
-    wrench = static_base_wrench(arm, q)
+    wrench, per_kg, moment, tool = _arm_statics(design.manipulator)
     check = hover_check(design, wrench)
-    moment, tool = mass_points(arm, q[None, :])
     body = design.body
     total = body.mass_kg + arm.mass_kg + arm.payload_kg
-    cog = (body.mass_kg * np.asarray(body.cog_offset_m) + moment[0] + arm.payload_kg * tool[0])
-    per_kg = -(static_base_wrench(arm, q, payload_kg=1.0) - static_base_wrench(arm, q,
-                                                                               payload_kg=0.0))
+    cog = (body.mass_kg * np.asarray(body.cog_offset_m) + moment + arm.payload_kg * tool)
     extra = payload_limit(design, check.required_wrench, per_kg)
     return {
         "present": True,
