@@ -45,7 +45,12 @@ from numpy.typing import NDArray
 
 from studio.allocation import allocation
 from studio.arrays import readonly
-from studio.conventions import GRAVITY_M_S2, euler_zyx_to_quat_wxyz, matrix_to_euler_zyx
+from studio.conventions import (
+    GRAVITY_M_S2,
+    euler_zyx_to_quat_wxyz,
+    matrix_to_euler_zyx,
+    quat_wxyz_to_matrix,
+)
 from studio.design import Design
 from studio.dynamics import kernel
 from studio.geometry import rotor_geometry
@@ -210,11 +215,7 @@ def initial_state(params: PlantParams, *, position_m: Vec = (0.0, 0.0, 0.0),
 
 def euler_zyx(x: Vec) -> tuple[float, float, float]:
     """(roll, pitch, yaw) in rad of the state's attitude (ZYX, studio convention)."""
-    q = np.asarray(x[QUAT], dtype=float)
-    r = np.empty((3, 3))
-    qn = q / np.linalg.norm(q)
-    kernel.quat_to_matrix(qn[0], qn[1], qn[2], qn[3], r)
-    return matrix_to_euler_zyx(r)
+    return matrix_to_euler_zyx(quat_wxyz_to_matrix(np.asarray(x[QUAT], dtype=float)))
 
 
 def hover_wrench(params: PlantParams) -> Vec:
