@@ -70,27 +70,43 @@ def force_polygon(design: Design) -> Polygon | None:
     (Fx or Fy in ``allocation(design).missing_axes``: β = 0, quadrotors)."""
     if {"Fx", "Fy"} & set(allocation(design).missing_axes):
         return None
-    e = nrotor_basis(design.airframe.rotor_count)
+    return _force_polygon(design.airframe.rotor_count)
+
+
+@lru_cache(maxsize=16)
+def _force_polygon(n: int) -> Polygon | None:
+    """The force polygon of an n-rotor (it depends on n only, through E)."""
+    e = nrotor_basis(n)
     return polygon_from_halfspaces(_ge_zero(e[0], e[1], e[2]), axes=FORCE_AXES)
 
 
-@lru_cache(maxsize=256)
 def attitude_polytope(design: Design) -> Polytope:
     """The attitude polytope {(u′_4, u′_5, u′_6)/u′_3 : Eᵀ·(0, 0, 1, u′_4, u′_5, u′_6) ≥ 0}
-    (Eq 4.12, 4.14): n facets (quadrotor tetrahedron, hexrotor parallelepiped)."""
-    e = nrotor_basis(design.airframe.rotor_count)
+    (Eq 4.12, 4.14): n facets (quadrotor tetrahedron, hexrotor parallelepiped).
+    Depends on the rotor count only (cached by n)."""
+    return _attitude_polytope(design.airframe.rotor_count)
+
+
+@lru_cache(maxsize=16)
+def _attitude_polytope(n: int) -> Polytope:
+    e = nrotor_basis(n)
     poly = polytope_from_halfspaces(_ge_zero(e[3], e[4], e[5], e[2]), axes=ATTITUDE_AXES)
     if poly is None:  # E3 > 0 strictly and E4..E6 span R³: cannot happen for even n ≥ 4
-        raise RuntimeError(f"attitude polytope of n = {design.airframe.rotor_count} is empty")
+        raise RuntimeError(f"attitude polytope of n = {n} is empty")
     return poly
 
 
-@lru_cache(maxsize=1024)
 def attitude_slice(design: Design, yaw_ratio: float) -> Polygon | None:
     """The roll/pitch slice {(u′_4/u′_3, u′_5/u′_3)} of the attitude polytope at
-    u′_6/u′_3 = ``yaw_ratio``; None when the slice is empty or a single point."""
+    u′_6/u′_3 = ``yaw_ratio``; None when the slice is empty or a single point.
+    Depends on the rotor count and ``yaw_ratio`` only (cached by them)."""
     if not isinstance(yaw_ratio, int | float) or not math.isfinite(yaw_ratio):
         raise ValueError(f"yaw_ratio = {yaw_ratio!r}: must be a finite number (u6/u3)")
-    e = nrotor_basis(design.airframe.rotor_count)
-    return polygon_from_halfspaces(_ge_zero(e[3], e[4], e[2] + float(yaw_ratio) * e[5]),
+    return _attitude_slice(design.airframe.rotor_count, float(yaw_ratio))
+
+
+@lru_cache(maxsize=1024)
+def _attitude_slice(n: int, yaw_ratio: float) -> Polygon | None:
+    e = nrotor_basis(n)
+    return polygon_from_halfspaces(_ge_zero(e[3], e[4], e[2] + yaw_ratio * e[5]),
                                    axes=SLICE_AXES)
