@@ -127,6 +127,11 @@ class MixerFactors:
         """True when A has rank 6."""
         return self.rank == 6
 
+    def unit(self, command: str) -> float:
+        """Size of one unit of ``command`` (in :data:`COMMAND_UNITS`: N or N·m), from
+        :attr:`scales`."""
+        return self.scales[command + ("_N" if COMMAND_UNITS[command] == "N" else "_Nm")]
+
     def column(self, command: str) -> Mat:
         """(n,) normalised factors of one command."""
         return self.factors[:, COMMANDS.index(command)]
@@ -224,7 +229,6 @@ def factors_from(
 @lru_cache(maxsize=128)
 def mixer_factors(design: Design) -> MixerFactors:
     """The firmware factors of ``design`` (pure, cached by design)."""
-
     return factors_from(
         allocation(design), rotor_geometry(design),
         max_speed_rad_s=design.rotor.max_speed_rad_s,

@@ -28,7 +28,13 @@ import numpy as np
 from studio.allocation import WRENCH_AXES, allocation
 from studio.design import Design, design_hash
 from studio.exports.bundle import ExportResult, register_format
-from studio.exports.factors import COMMAND_UNITS, COMMANDS, MixerFactors, mixer_factors
+from studio.exports.factors import (
+    COMMAND_FLU,
+    COMMAND_UNITS,
+    COMMANDS,
+    MixerFactors,
+    mixer_factors,
+)
 from studio.exports.text import markdown_table, num, provenance, sig
 
 NORMALISATION_TEXT = (
@@ -124,7 +130,7 @@ def mixer_dict(design: Design) -> dict[str, Any]:
             "pinv": {axis: _pinv_unit(axis) for axis in WRENCH_AXES},
             "factors": "thrust fraction omega^2/omega_max^2 per unit command",
             "command_unit": {
-                name: f"{sig(f.scales[name + ('_N' if COMMAND_UNITS[name] == 'N' else '_Nm')])} "
+                name: f"{sig(f.unit(name))} "
                       f"{COMMAND_UNITS[name]}"
                 for name in COMMANDS
             },
@@ -160,7 +166,7 @@ def mixer_markdown(design: Design) -> bytes:
     out.append("\n## Normalised firmware factors (FRD command axes)\n")
     out.append(f"{NORMALISATION_TEXT}\n")
     units = ", ".join(
-        f"{name} = {sig(f.scales[name + ('_N' if COMMAND_UNITS[name] == 'N' else '_Nm')], 5)} "
+        f"{name} = {sig(f.unit(name), 5)} "
         f"{COMMAND_UNITS[name]}" for name in COMMANDS)
     out.append(f"One command unit is: {units}. Thrust fraction 1 is ω = ω_max = "
                f"{sig(f.max_speed_rad_s)} rad/s. Hover throttle: {num(f.hover_throttle, 4)}.\n")
@@ -180,8 +186,6 @@ def mixer_report(design: Design) -> dict[str, Any]:
     alloc = allocation(design)
     f = mixer_factors(design)
     produced = np.asarray(alloc.matrix) @ f.physical  # (6, 6) FLU wrench per command
-    from studio.exports.factors import COMMAND_FLU
-
     residual = {name: float(np.linalg.norm(produced[:, k] - COMMAND_FLU[k]))
                 for k, name in enumerate(COMMANDS)}
     producible = [name for name in COMMANDS if residual[name] < 1e-6]

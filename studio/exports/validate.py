@@ -259,9 +259,8 @@ def check_lua_matrix(text: str, n: int) -> tuple[dict[str, Any], np.ndarray]:
 
 def _scale_vector(design: Design) -> np.ndarray:
     """Size of one unit of each command (N·m, N); 1 for an axis the design cannot produce."""
-    s = mixer_factors(design).scales
-    v = np.array([s["roll_Nm"], s["pitch_Nm"], s["yaw_Nm"], s["throttle_N"], s["forward_N"],
-                  s["right_N"]])
+    f = mixer_factors(design)
+    v = np.array([f.unit(c) for c in COMMANDS])
     return np.where(v > 0, v, 1.0)
 
 
