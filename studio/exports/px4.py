@@ -38,7 +38,7 @@ def px4_params(design: Design) -> bytes:
     f = mixer_factors(design)
     b = design.rotor.thrust_coeff
     ct = b * design.rotor.max_speed_rad_s ** 2
-    km = design.rotor.drag_coeff / b
+    km = design.drag_to_thrust_m
     tilted = any(abs(az - 1.0) > 1e-9 for az in f.axes_flu[:, 2])
     lines = [
         f"# PX4 control allocation for {provenance(design)}",
@@ -72,9 +72,8 @@ def export_px4(design: Design) -> ExportResult:
     """Format ``px4``: the parameter file, validated against the studio's A (check 4)."""
     text = px4_params(design)
     report = validate.check_px4(design, text.decode())
-    alloc = allocation(design)
     report["lateral_force_commanded"] = False
-    report["rank"] = alloc.rank
+    report["rank"] = allocation(design).rank
     return ExportResult(files={PARAMS: text}, report={"px4": report})
 
 
