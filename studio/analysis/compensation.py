@@ -151,6 +151,6 @@ def isoclines(
                              "d/b in metres > 0")
         band = 2 * drag_to_thrust_m * np.tan(rad)[None, :]
         exact = readonly(np.abs(np.stack([approx + band, approx - band])))
-    return Isoclines(beta_deg=readonly(beta.copy()), span_classes_m=readonly(spans.copy()),
+    return Isoclines(beta_deg=readonly(beta), span_classes_m=readonly(spans),
                      approximate_m=readonly(approx), exact_m=exact,
                      drag_to_thrust_m=drag_to_thrust_m)

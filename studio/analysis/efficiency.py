@@ -40,7 +40,7 @@ Scalar = float | Mat
 
 def _out(x: Mat) -> Scalar:
     x = np.asarray(x, dtype=float)
-    return float(x) if x.ndim == 0 else readonly(x.copy())
+    return float(x) if x.ndim == 0 else readonly(x)
 
 
 @dataclass(frozen=True)
@@ -309,11 +309,11 @@ def efficiency_curves(design: Design, *, beta_deg: ArrayLike | None = None) -> E
         rotor_count=a.rotor_count)
 
     def arr(x: Scalar, shape: tuple[int, ...]) -> Mat:
-        return readonly(np.broadcast_to(np.asarray(x, dtype=float), shape).copy())
+        return readonly(np.broadcast_to(np.asarray(x, dtype=float), shape))
 
     shape = (2, beta.size)
     return EfficiencyCurves(
-        beta_deg=readonly(beta.copy()), alpha_sign=readonly(signs),
+        beta_deg=readonly(beta), alpha_sign=readonly(signs),
         eps_z=arr(np.cos(np.radians(beta)) ** 2, (beta.size,)),
         eps_tau_x=arr(ae.eps_tau_x, shape), eps_tau_y=arr(ae.eps_tau_y, shape),
         eps_tau_z=arr(ae.eps_tau_z, shape), eps_n_x_plus=arr(ae.eps_n_x_plus, shape),
