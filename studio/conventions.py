@@ -30,6 +30,7 @@ GRAVITY_M_S2: float = 9.80665
 
 FLU_TO_FRD: NDArray[np.float64] = np.diag([1.0, -1.0, -1.0])
 """(3, 3) rotation taking FLU body vectors to FRD body vectors (its own inverse)."""
+FLU_TO_FRD.setflags(write=False)
 
 
 def rot_x(angle_rad: float) -> NDArray[np.float64]:
