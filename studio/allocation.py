@@ -68,7 +68,8 @@ class Allocation:
 def allocation_from_geometry(
     geometry: RotorGeometry, *, thrust_coeff: float, drag_coeff: float
 ) -> Allocation:
-    """Build :class:`Allocation` from rotor geometry and coefficients b, d."""
+    """Build :class:`Allocation` from rotor geometry and the coefficients b (``thrust_coeff``,
+    N·s²/rad²) and d (``drag_coeff``, N·m·s²/rad²)."""
     z = np.asarray(geometry.axes)
     forces = thrust_coeff * z
     torques = drag_coeff * geometry.spin[:, None] * z + np.cross(geometry.positions_m, forces)

@@ -97,7 +97,8 @@ def _axis_power(alloc: Allocation, k: int) -> float | None:
 
 
 def edge_ratio(w0: Mat, w1: Mat, *, tol: float = 1e-12) -> float | None:
-    """Largest t ≥ 0 with w0 + t·w1 ≥ 0 elementwise (closed form; ∞ if unbounded).
+    """Largest t ≥ 0 with w0 + t·w1 ≥ 0 elementwise, for (n,) arrays w0, w1 (closed form;
+    ∞ if unbounded).
 
     None when w0 itself has a negative entry (beyond ``tol``·max|w0|).
     """

@@ -157,7 +157,8 @@ def command_columns(alloc: Allocation) -> Mat:
 
 
 def command_wrench_frd(alloc: Allocation, squared_speeds: Mat) -> Mat:
-    """(6,) the wrench of ω² as commands: FRD [τx, τy, τz, −Fz, Fx, Fy] (N·m, N)."""
+    """(6,) the wrench of the (n,) squared speeds ω² (rad²/s²) along the command axes
+    :data:`COMMANDS`: FRD [τx, τy, τz, −Fz, Fx, Fy] (N·m, N)."""
     flu = np.asarray(alloc.matrix) @ np.asarray(squared_speeds, dtype=float)
     return COMMAND_FLU @ flu
 
