@@ -8,7 +8,6 @@ is a pure function of a :class:`Design`. Edits build a new design with
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -191,8 +190,3 @@ def _freeze(value: object) -> object:
     if isinstance(value, list | tuple):
         return tuple(_freeze(v) for v in value)
     return value
-
-
-def tilt_rad(design: Design) -> float:
-    """β (rad)."""
-    return math.radians(design.airframe.tilt_deg)
