@@ -24,6 +24,15 @@ CW_RGB: tuple[int, int, int] = (240, 130, 20)
 """Colour of a clockwise propeller (q = +1)."""
 
 
+def prop_scale(cross_span_m: float, rotor_count: int) -> float:
+    """Propeller disc scale (≤ 1): nominal 13-inch, shrunk when neighbours would overlap.
+
+    Neighbouring hubs are ``cross_span_m · sin(π/n)`` m apart on the hub circle.
+    """
+    spacing = cross_span_m * np.sin(np.pi / rotor_count)
+    return float(min(1.0, 0.47 * spacing / PROP_RADIUS_M))
+
+
 @dataclass(frozen=True)
 class MeshData:
     """Vertices and faces of one mesh, as viser's ``add_mesh_simple`` wants them."""

@@ -127,9 +127,7 @@ class AirframePanel:
             self._rebuild(session, geometry)
         n = geometry.rotor_count
         span = design.airframe.cross_span_m
-        # Propeller size: nominal 13-inch, shrunk when neighbours would overlap.
-        spacing = span * np.sin(np.pi / n)
-        prop_scale = float(min(1.0, 0.47 * spacing / meshes.PROP_RADIUS_M))
+        prop_scale = meshes.prop_scale(span, n)
         positions = geometry.positions_m
         moved = self._positions is None or not np.array_equal(positions, self._positions)
         for i, rotor in enumerate(self._rotors):

@@ -227,9 +227,7 @@ class PlaybackVehicle:
                 self._discs.append(scene.add_mesh_simple(
                     f"{base}/disc", disc.vertices, disc.faces,
                     color=meshes.spin_rgb(int(geo.spin[i])), opacity=0.45))
-            # Disc size as in the airframe panel: 13-inch, shrunk when neighbours would overlap.
-            spacing = design.airframe.cross_span_m * np.sin(np.pi / n)
-            scale = float(min(1.0, 0.47 * spacing / meshes.PROP_RADIUS_M))
+            scale = meshes.prop_scale(design.airframe.cross_span_m, n)
             for i in range(n):
                 self.rotors[i].position = geo.positions_m[i]
                 self.rotors[i].wxyz = _wxyz(geo.rotations[i])
