@@ -15,7 +15,7 @@ from studio.allocation import allocation
 from studio.analysis.compensation import cross_span_compensation
 from studio.analysis.wrench_set import HoverMargins, hover_margins
 from studio.app import meshes, notes
-from studio.conventions import spin_name
+from studio.conventions import GRAVITY_M_S2, spin_name
 from studio.design import Design
 from studio.geometry import rotor_geometry
 
@@ -101,7 +101,7 @@ def forces_html(design: Design, hover: HoverMargins) -> str:
     body = "".join(
         f"<tr><td style='padding:0 6px'>{html.escape(k)}</td><td style='padding:0 6px;"
         f"text-align:right;font-family:monospace'>{cell(v)}</td></tr>" for k, v in rows)
-    weight = design.body.mass_kg * 9.80665
+    weight = design.body.mass_kg * GRAVITY_M_S2
     return (
         "<div id='studio-forces' style='padding:0.3em 0.5em;font-size:0.8em'>"
         "<b>Largest planar force at hover</b> (weight m·g = "
