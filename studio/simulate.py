@@ -23,6 +23,7 @@ from studio.allocation import allocation
 from studio.arrays import readonly
 from studio.control import kernel as ck
 from studio.control.controller import ControllerConfig
+from studio.conventions import euler_zyx_to_quat_wxyz
 from studio.design import Design
 from studio.dynamics import kernel as dk
 from studio.dynamics.plant import PlantParams, hover_speeds, initial_state
@@ -218,7 +219,7 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
         x0[6:10] = ref[0, 9:13]
         if controller.mode != "backstepping":  # roll/pitch are not tracked: start level
             yaw = ref_obj.euler[0, 2]
-            x0[6:10] = [np.cos(0.5 * yaw), 0.0, 0.0, np.sin(0.5 * yaw)]
+            x0[6:10] = euler_zyx_to_quat_wxyz(0.0, 0.0, yaw)
     x = np.array(x0, dtype=float)
     if x.shape != (plant.state_size,):
         raise ValueError(f"x0 must have {plant.state_size} entries, got {x.shape}")
