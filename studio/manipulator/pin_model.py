@@ -16,14 +16,13 @@ converts the studio's ``(w, x, y, z)`` at this edge only.
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from studio.conventions import GRAVITY_M_S2, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
+from studio.conventions import GRAVITY_M_S2, quat_wxyz_to_xyzw
 from studio.design import Design
 from studio.manipulator.arm import ArmModel
 
@@ -103,35 +102,11 @@ def build_model(
     return model
 
 
-@lru_cache(maxsize=32)
-def cached_model(arm: ArmModel, base: Base = "fixed") -> pin.Model:
-    """:func:`build_model` with a massless base, cached per arm object (do not mutate)."""
-    return build_model(arm, base=base)
-
-
 def floating_configuration(position_m: ArrayLike, quat_wxyz: ArrayLike, q_arm: ArrayLike) -> Vec:
     """Pinocchio ``q`` of a floating model: position, quaternion **xyzw**, joint angles."""
     return np.concatenate([np.asarray(position_m, float),
                            quat_wxyz_to_xyzw(np.asarray(quat_wxyz, float)),
                            np.asarray(q_arm, float)])
-
-
-def split_floating_configuration(q: ArrayLike) -> tuple[Vec, Vec, Vec]:
-    """Inverse of :func:`floating_configuration`: (position, quaternion **wxyz**, joints)."""
-    q = np.asarray(q, dtype=float)
-    return q[:3].copy(), quat_xyzw_to_wxyz(q[3:7]), q[7:].copy()
-
-
-def frame_poses(model: pin.Model, q: ArrayLike) -> Vec:
-    """(k + 1, 4, 4) poses of ``frame0``…``frame{k}`` in the model's world (fixed base: body)."""
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
-    names = []
-    i = 0
-    while model.existFrame(f"frame{i}"):
-        names.append(f"frame{i}")
-        i += 1
-    return np.stack([data.oMf[model.getFrameId(n)].homogeneous for n in names])
 
 
 def rnea_base_wrench(

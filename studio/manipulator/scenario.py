@@ -168,13 +168,5 @@ def reaction_figures(fed: Any, blind: Any | None = None) -> list[Any]:
     return figs
 
 
-def reaction_plots_html(result: ArmReactionResult) -> str:
-    """Self-contained HTML page with :meth:`ArmReactionResult.extra_figures`."""
-    figs = result.extra_figures()
-    return ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>arm-reaction</title>"
-            "</head><body>" + "".join(f.to_html(full_html=False, include_plotlyjs=(i == 0))
-                                      for i, f in enumerate(figs)) + "</body></html>\n")
-
-
 SCENARIOS[NAME] = Scenario(NAME, "§6.3.2 arm moves to θ_J in hover: Newton–Euler base reactions "
                            "vs truth, feed-forward vs none", 4.0, arm_reaction)
