@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from studio.design import load
+from studio.files import write_atomic
 from studio.scenarios import SCENARIOS, ScenarioError, run_scenario, scenario_names
 
 
@@ -58,20 +57,6 @@ def register(sub: Any) -> None:
     parser.set_defaults(func=run)
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _slug(text: str) -> str:
     keep = "".join(c if c.isalnum() or c in "-_." else "-" for c in text.strip())
     return keep.strip("-") or "design"
@@ -111,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         files.append((out / f"{stem}.html", plots_html(result)))
     for path, text in files:
-        _write_atomic(path, text)
+        write_atomic(path, text)
     s = result.summary
     sim = result.sim
     print(f"{args.scenario} on {design.name} ({sim.mode}): {sim.steps} steps of "

@@ -12,7 +12,6 @@ import dataclasses
 import hashlib
 import json
 import os
-import tempfile
 import tomllib
 import typing
 from functools import cache
@@ -23,6 +22,7 @@ import tomli_w
 
 from studio.design.fields import DesignError, Problem, parse_section, section_to_toml
 from studio.design.model import SCHEMA_VERSION, Design, cross_check, validate
+from studio.files import write_atomic
 
 _TOP_LEVEL = ("schema_version", "name", "description")
 
@@ -116,17 +116,7 @@ def dumps(design: Design) -> str:
 
 def save(design: Design, path: str | os.PathLike[str]) -> Path:
     """Write a design atomically (temporary file in the same folder, then rename)."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(dumps(design))
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return target
+    return write_atomic(path, dumps(design))
 
 
 def preset_names() -> list[str]:

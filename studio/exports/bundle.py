@@ -27,7 +27,6 @@ import json
 import os
 import re
 import shutil
-import tempfile
 import unicodedata
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -40,6 +39,7 @@ from typing import Any
 from studio import __version__
 from studio.design import Design, design_hash, short_hash
 from studio.design.io import design_to_dict
+from studio.files import make_staging_dir
 
 MANIFEST_NAME = "manifest.json"
 """File name of the manifest inside every bundle."""
@@ -310,7 +310,7 @@ def write_bundle(
     payload = json.dumps(manifest, indent=2, sort_keys=False, allow_nan=False).encode() + b"\n"
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=out_dir))
+    tmp = make_staging_dir(out_dir, target.name, ".tmp")
     aside: Path | None = None
     try:
         for name in names:
@@ -323,7 +323,7 @@ def write_bundle(
             if not force:  # appeared while we were exporting
                 raise ExportError(f"{target} already exists; use --force to replace it",
                                   refused=True)
-            aside = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=out_dir))
+            aside = make_staging_dir(out_dir, target.name, ".old")
             os.replace(target, aside / "old")
         try:
             os.replace(tmp, target)
