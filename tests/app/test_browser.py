@@ -107,10 +107,15 @@ def test_invalid_entry_is_refused_with_a_message(first_page: StudioPage, studio:
 def test_undo_returns_to_the_design_before_the_change(first_page: StudioPage,
                                                       studio: Any) -> None:
     session = session_of(studio)
+    design = session.design
     before_hash = first_page.status()["hash"]
+    span = "0.83" if design.airframe.cross_span_m == 0.81 else "0.81"
+    first_page.page.get_by_label("Cross-span L (m)", exact=True).fill(span)
+    changed_hash = first_page.wait_for_hash_change(before_hash)
+    assert session.design.airframe.cross_span_m == float(span)
     first_page.page.get_by_role("button", name="Undo last change").click()
-    first_page.wait_for_hash_change(before_hash)
-    assert session.design == load_preset("prototype")
+    first_page.wait_for_hash_change(changed_hash)
+    assert session.design == design
 
 
 def test_other_classes_show_per_rotor_inputs(first_page: StudioPage, studio: Any) -> None:
