@@ -27,9 +27,6 @@ def test_written_files_and_folders_follow_the_umask(tmp_path) -> None:
 
 
 def test_a_failed_write_leaves_no_temporary_file(tmp_path) -> None:
-    class Boom(bytes):
-        pass
-
     with pytest.raises(TypeError):
         write_atomic(tmp_path / "out.csv", 42)  # type: ignore[arg-type]
     assert list(tmp_path.iterdir()) == []
