@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,12 +47,18 @@ def exact_span_m(*, comparator_span_m: float, beta_rad: float, drag_to_thrust_m:
     return value if value > 0 else None
 
 
-def roll_pitch_efficiency(*, span_m: float, comparator_span_m: float, beta_rad: float,
-                          drag_to_thrust_m: float, sign_relation: int) -> float:
-    """ε_τx = ε_τy of Eq 4.16 for s_α·q1 = ``sign_relation``."""
-    return ((span_m / comparator_span_m) * math.cos(beta_rad)
-            - 2 * sign_relation * drag_to_thrust_m / comparator_span_m
-            * math.sin(beta_rad)) ** 2
+def roll_pitch_efficiency(*, span_m: ArrayLike, comparator_span_m: ArrayLike,
+                          beta_rad: ArrayLike, drag_to_thrust_m: ArrayLike,
+                          sign_relation: ArrayLike) -> Any:
+    """ε_τx = ε_τy of Eq 4.16 for s_α·q1 = ``sign_relation`` (the one place it is written).
+
+    Scalars give a float; arrays broadcast (used by the vectorised efficiency curves).
+    """
+    lj = np.asarray(comparator_span_m, dtype=float)
+    value = ((np.asarray(span_m, dtype=float) / lj) * np.cos(beta_rad)
+             - 2 * np.asarray(sign_relation, dtype=float) * np.asarray(drag_to_thrust_m) / lj
+             * np.sin(beta_rad)) ** 2
+    return float(value) if np.ndim(value) == 0 else value
 
 
 @dataclass(frozen=True)

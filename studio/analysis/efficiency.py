@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from studio.allocation import WRENCH_AXES, Allocation, allocation
 from studio.analysis.bases import nrotor_basis
+from studio.analysis.compensation import roll_pitch_efficiency
 from studio.arrays import readonly
 from studio.design import Design, validate
 
@@ -209,7 +210,8 @@ def analytic_efficiency(
     r = np.asarray(drag_to_thrust_m, dtype=float)
     sb, cb = np.sin(beta), np.cos(beta)
     k_i = r / li  # d/(L_i·b)
-    eps_tau = (-s * 2 * q1 * (r / lj) * sb + (li / lj) * cb) ** 2
+    eps_tau = roll_pitch_efficiency(span_m=li, comparator_span_m=lj, beta_rad=beta,
+                                    drag_to_thrust_m=r, sign_relation=s * q1)
     eps_tau_z = ((q1 * k_i * cb + s * 0.5 * sb) / k_i) ** 2
     cp = power_factors(rotor_count)
     half_t2 = 0.5 * np.tan(beta) ** 2
