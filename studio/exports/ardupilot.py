@@ -31,6 +31,15 @@ from studio.design import Design
 from studio.exports import validate
 from studio.exports.apm_frames import MotorMap, match_standard_frame
 from studio.exports.bundle import ExportError, ExportResult, merge_results, register_format
+from studio.exports.escape import (
+    NAME_LIMIT,
+    display_name,
+    lua_comment,
+    lua_string,
+    markdown_text,
+    parm_comment,
+    quoted,
+)
 from studio.exports.factors import MixerFactors, mixer_factors
 from studio.exports.text import num, provenance, sig
 
@@ -107,7 +116,8 @@ def _lua_header(design: Design, f: MixerFactors, title: str) -> list[str]:
     s = f.scales
     return [
         f"-- {title}",
-        f"-- for {provenance(design)}. Generated: do not edit by hand, re-export instead.",
+        lua_comment(f"for {provenance(design)}. Generated: do not edit by hand, re-export "
+                    "instead."),
         "-- Install: copy this file to APM/scripts on the SD card, load the matching .parm",
         "-- file, reboot (see FLASHING.md).",
         "--",
@@ -146,7 +156,7 @@ def lua_6dof(design: Design) -> bytes:
     lines += [
         "",
         f"assert(Motors_6DoF:init({n}), 'studio: unable to set up {n} motors')",
-        f"motors:set_frame_string('studio 6DoF {_lua_str(design.name)}')",
+        f"motors:set_frame_string({lua_string('studio 6DoF ' + frame_label(design.name))})",
         "",
         "-- FULLY_ACT-style flight (seed section 6.5.1): throttle, forward, lateral and yaw are",
         "-- commanded while roll and pitch are regulated at the offsets below. With an RC",
@@ -178,8 +188,10 @@ def lua_6dof(design: Design) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
-def _lua_str(text: str) -> str:
-    return "".join(c for c in text if c.isalnum() or c in " -_.")
+def frame_label(name: str) -> str:
+    """The design name as shown in the GCS frame string: ASCII letters, digits, `` -_.``."""
+    return "".join(c for c in str(name)[:NAME_LIMIT]
+                   if c.isascii() and (c.isalnum() or c in " -_."))
 
 
 def lua_matrix(design: Design) -> bytes:
@@ -203,7 +215,7 @@ def lua_matrix(design: Design) -> bytes:
     lines += [
         "",
         f"assert(MotorsMatrix:init({n}), 'studio: unable to set up {n} motors')",
-        f"motors:set_frame_string('studio matrix {_lua_str(design.name)}')",
+        f"motors:set_frame_string({lua_string('studio matrix ' + frame_label(design.name))})",
     ]
     return ("\n".join(lines) + "\n").encode()
 
@@ -213,7 +225,7 @@ def parm_scripting(design: Design, *, frame_class: int, script: str) -> bytes:
     f = mixer_factors(design)
     lines = [
         f"# ArduPilot parameters: FRAME_CLASS {frame_class} scripting frame",
-        f"# for {provenance(design)}",
+        parm_comment(f"for {provenance(design)}"),
         f"# Load this file, copy {script} to APM/scripts, reboot (see FLASHING.md).",
         f"FRAME_CLASS,{frame_class}",
         "SCR_ENABLE,1",
@@ -238,7 +250,7 @@ def parm_standard(design: Design, mapping: MotorMap) -> bytes:
     lines = [
         f"# ArduPilot parameters: standard frame {fr.label} (FRAME_CLASS {fr.frame_class}, "
         f"FRAME_TYPE {fr.frame_type})",
-        f"# for {provenance(design)}",
+        parm_comment(f"for {provenance(design)}"),
         f"# Motor map, studio rotor -> ArduPilot motor: {pairs}",
         f"FRAME_CLASS,{fr.frame_class}",
         f"FRAME_TYPE,{fr.frame_type}",
@@ -251,14 +263,17 @@ def parm_standard(design: Design, mapping: MotorMap) -> bytes:
 
 def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
                 refusal: str | None) -> bytes:
-    """``FLASHING.md``: what to copy where, in order, and what to check before flying."""
+    """``FLASHING.md``: what to copy where, in order, and what to check before flying.
+
+    ``refusal`` is Markdown text (its design name already escaped).
+    """
     f = mixer_factors(design)
     rows = "\n".join(
         f"| {i + 1} | {i} | {i + 1} | {f.spin_names()[i].upper()} | "
         + (f"{mapping.ardupilot_motor[i]} |" if mapping else "– |")
         for i in range(f.rotor_count))
     parts = [
-        f"# Flashing ArduPilot: {provenance(design)}\n",
+        f"# Flashing ArduPilot: {markdown_text(provenance(design))}\n",
         "Rotor 1 is front-right, numbering runs clockwise seen from above. Propeller "
         "directions are seen from above. Check every motor with Mission Planner's motor "
         "test (it runs in testing order = studio rotor order) before fitting propellers.\n",
@@ -281,7 +296,7 @@ def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
             "5. Motor test each output, then a tethered hover before free flight.\n",
         ]
     elif refusal:
-        parts += [f"## 6DoF scripting frame: not exported\n\n{refusal}\n"]
+        parts += [f"## 6DoF scripting frame: not exported\n\n{refusal}\n"]  # Markdown-escaped
     parts += [
         "## Scripting matrix frame (FRAME_CLASS 15) — 4-DOF, STABILIZE-style\n",
         "1. Load `matrix/frame_matrix.parm`. 2. Copy `matrix/frame_matrix.lua` to "
@@ -306,9 +321,11 @@ def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
     return ("\n".join(parts) + "\n").encode()
 
 
-def _refusal_text(design: Design) -> str:
+def _refusal_text(design: Design, *, markdown: bool = False) -> str:
+    """Why there is no 6DoF frame (plain for the report, or with a Markdown-escaped name)."""
     f = mixer_factors(design)
-    return (f"'{design.name}' is not fully actuated (rank of A = {f.rank} < 6; missing axes: "
+    name = f"'{markdown_text(display_name(design.name))}'" if markdown else quoted(design.name)
+    return (f"{name} is not fully actuated (rank of A = {f.rank} < 6; missing axes: "
             f"{', '.join(f.missing_axes)}), so it has no 6DoF frame; use the 4-DOF exports.")
 
 
@@ -350,7 +367,7 @@ def export_standard(design: Design) -> ExportResult:
     mapping = standard_map(design)
     if mapping is None:
         raise ExportError(
-            f"'{design.name}' matches no ArduPilot standard frame (needs β = 0 and the rotor "
+            f"{quoted(design.name)} matches no ArduPilot standard frame (needs β = 0 and the rotor "
             "angles and propeller directions of a QUAD/HEXA/OCTA/DECA X frame); use the "
             "scripting matrix (apm-matrix)", check="standard_frame", refused=True)
     result = export_matrix(design)
@@ -375,7 +392,8 @@ def export_apm(design: Design) -> ExportResult:
     if mapping is None:
         parts.append(ExportResult(report={"standard_frame": {
             "exported": False, "reason": "no ArduPilot standard frame matches this design"}}))
-    doc = flashing_md(design, six_dof=f.fully_actuated, mapping=mapping, refusal=refusal)
+    doc = flashing_md(design, six_dof=f.fully_actuated, mapping=mapping,
+                      refusal=None if refusal is None else _refusal_text(design, markdown=True))
     parts.append(ExportResult(files={FLASHING: doc}))
     return merge_results(*parts)
 

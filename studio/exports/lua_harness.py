@@ -1,30 +1,152 @@
-"""Run a generated ArduPilot Lua script in a real Lua 5.4 interpreter (lupa) with fakes.
+"""Run a generated ArduPilot Lua script in a sandboxed Lua 5.3 interpreter (lupa) with fakes.
 
-The fake bindings (``Motors_6DoF``, ``MotorsMatrix``, ``attitude_control``, ``rc``,
-``gcs``, ``motors``, ``arming``, ``param``, ``ahrs``) record every call with its
-arguments and their Lua types (``integer``, ``float``, ``boolean``, ...), insist on
-method-call syntax (``obj:method``), and return what the firmware would return
-(``init`` → true). ``os``, ``io``, ``require``, ``dofile`` and ``loadfile`` are
-removed, so a script can only talk to the fakes.
+Lua 5.3 is the version ArduPilot embeds. The fake bindings (``Motors_6DoF``,
+``MotorsMatrix``, ``attitude_control``, ``rc``, ``gcs``, ``motors``, ``arming``,
+``param``, ``ahrs``) record every call with its arguments and their Lua types
+(``integer``, ``float``, ``boolean``, ...), insist on method-call syntax
+(``obj:method``), and return what the firmware would return (``init`` → true).
+
+The sandbox (one fresh runtime per script):
+
+* **no Python object is reachable**: the runtime is built without ``python.eval`` and
+  ``python.builtins``, with an attribute filter that refuses every attribute, and the
+  prelude deletes the ``python`` module (global and ``package.loaded``); the harness
+  itself hands Lua only numbers, booleans and strings;
+* the script runs in its **own environment** holding only the fakes and a whitelist:
+  ``assert error ipairs next pairs pcall rawequal rawget rawlen rawset select tonumber
+  tostring type``, ``xpcall`` (its handler runs after unwinding, with the hook on),
+  ``math``, a ``string`` subset (``byte char format len lower rep reverse sub upper``;
+  also what ``s:method()`` sees), a ``table`` subset (``concat insert pack remove sort
+  unpack``) and ``coroutine`` (new coroutines get the hook). Gone: ``os io package
+  require dofile loadfile load loadstring debug collectgarbage print getmetatable
+  setmetatable string.dump`` (no metatables: ``__gc`` finalizers run with hooks off)
+  and the pattern functions (``find match gmatch gsub``, whose backtracking could run
+  long inside one C call); ``string.rep`` of an empty string returns at once (C would
+  loop ``n`` times); only text chunks load;
+* **bounded time**: an instruction-count hook (every :data:`HOOK_PERIOD` instructions,
+  in the main thread and in every coroutine the script creates) raises after
+  :data:`INSTRUCTION_BUDGET` instructions, :data:`CPU_SECONDS` of CPU or
+  :data:`WALL_SECONDS` of wall-clock time per entry (the clocks catch slow C calls);
+  once raised, every further instruction raises too, so ``pcall`` cannot swallow it;
+* **bounded memory**: :data:`MAX_MEMORY_BYTES` for the whole runtime, at most
+  :data:`MAX_CALLS` recorded calls of at most :data:`MAX_ARGS` arguments.
+
+Any failure — syntax, runtime error, budget, memory, odd return values — is a
+:class:`LuaScriptError` with a one-line message.
 """
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 from typing import Any
 
+from studio.exports.escape import plain_line
+
+INTERPRETER = "Lua 5.3 (lupa, sandboxed)"
+"""What the validation reports name as the interpreter."""
+
+INSTRUCTION_BUDGET = 2_000_000
+"""Lua VM instructions one entry (the script's load-time run, or one update call) may use."""
+
+HOOK_PERIOD = 100
+"""The count hook fires every this many instructions."""
+
+CPU_SECONDS = 1.0
+"""Process CPU time one entry may use (catches slow C calls between hook firings)."""
+
+WALL_SECONDS = 5
+"""Wall-clock seconds one entry may take (whole seconds: Lua's ``os.time``; on a loaded machine)."""
+
+MAX_MEMORY_BYTES = 32 * 1024 * 1024
+"""Memory limit of the whole Lua runtime (bytes)."""
+
+MAX_CALLS = 10_000
+"""Recorded calls into the fakes per run."""
+
+MAX_ARGS = 32
+"""Arguments of one recorded call."""
+
 _PRELUDE = r"""
-os, io, require, dofile, loadfile, package = nil, nil, nil, nil, nil, nil
-_STUDIO_CALLS = {}
-_STUDIO_STATE = {armed = false, switch_pos = nil, params = {}}
+local LIMIT, PERIOD, CPU_S, WALL_S, MAX_CALLS, MAX_ARGS = ...
+local clock, time, sethook = os.clock, os.time, debug.sethook
+local error, select, type, pairs, tostring = error, select, type, pairs, tostring
+local mtype, unpack, pack = math.type, table.unpack, table.pack
+local cocreate, coresume = coroutine.create, coroutine.resume
+local strrep, sload = string.rep, load
+
+local handle = {spent = false}  -- what Python holds (never reachable from the script)
+local used, started, wall = 0, clock(), time()
+local hook
+hook = function()
+  used = used + PERIOD
+  if handle.spent or used > LIMIT or clock() - started > CPU_S or time() - wall > WALL_S then
+    handle.spent = true
+    sethook(hook, "", 1)  -- from now on every instruction fails: pcall cannot swallow it
+    error("studio sandbox: the script ran too long (limits " .. LIMIT .. " instructions, " ..
+          CPU_S .. " s CPU, " .. WALL_S .. " s; endless loop?)", 0)
+  end
+end
+local function hooked(co)
+  sethook(co, hook, "", PERIOD)  -- hooks are per thread
+  return co
+end
+
+local function copy(src, names)
+  local out = {}
+  for _, k in pairs(names) do out[k] = src[k] end
+  return out
+end
+local env = copy(_G, {"assert", "error", "ipairs", "next", "pairs", "pcall", "rawequal",
+                      "rawget", "rawlen", "rawset", "select", "tonumber", "tostring", "type",
+                      "_VERSION"})
+local pcall = pcall
+env.xpcall = function(f, handler, ...)
+  -- the real xpcall runs its handler with hooks off when the error came from the hook
+  local res = pack(pcall(f, ...))
+  if res[1] then return unpack(res, 1, res.n) end
+  return false, handler(res[2])
+end
+env.math = copy(math, {"abs", "acos", "asin", "atan", "ceil", "cos", "deg", "exp", "floor",
+                       "fmod", "huge", "log", "max", "maxinteger", "min", "mininteger", "modf",
+                       "pi", "rad", "random", "randomseed", "sin", "sqrt", "tan", "tointeger",
+                       "type", "ult"})
+env.string = copy(string, {"byte", "char", "format", "len", "lower", "reverse", "sub",
+                           "upper"})
+env.string.rep = function(s, n, sep)
+  -- string.rep('', 2^62) would loop inside C; a non-empty result is bounded by memory
+  if type(n) == "number" and #tostring(s) + #tostring(sep or "") == 0 then return "" end
+  return strrep(s, n, sep)
+end
+env.table = copy(table, {"concat", "insert", "pack", "remove", "sort", "unpack"})
+env.coroutine = copy(coroutine, {"isyieldable", "resume", "running", "status", "yield"})
+env.coroutine.create = function(f) return hooked(cocreate(f)) end
+env.coroutine.wrap = function(f)
+  local co = hooked(cocreate(f))
+  return function(...)
+    local res = pack(coresume(co, ...))
+    if res[1] then return unpack(res, 2, res.n) end
+    error(res[2], 0)
+  end
+end
+env._G = env
+getmetatable("").__index = env.string
+
+local calls = {}
+local state = {armed = false, switch_pos = nil, params = {}}
 local function rec(name, ...)
   local n = select('#', ...)
+  if n > MAX_ARGS then error(name .. ": more than " .. MAX_ARGS .. " arguments", 3) end
+  if #calls >= MAX_CALLS then error("more than " .. MAX_CALLS .. " calls into the API", 3) end
   local args, types = {...}, {}
   for i = 1, n do
     local v = args[i]
-    types[i] = (type(v) == 'number') and math.type(v) or type(v)
+    types[i] = (type(v) == 'number') and mtype(v) or type(v)
+    if type(v) ~= 'number' and type(v) ~= 'boolean' and type(v) ~= 'string' then
+      args[i] = tostring(v)
+    end
   end
-  _STUDIO_CALLS[#_STUDIO_CALLS + 1] = {name = name, n = n, args = args, types = types}
+  calls[#calls + 1] = {name = name, n = n, args = args, types = types}
 end
 local function binding(objname, methods)
   local obj = {}
@@ -41,27 +163,43 @@ local function binding(objname, methods)
   return obj
 end
 local channel = binding('rc_channel', {
-  get_aux_switch_pos = function() return _STUDIO_STATE.switch_pos or 0 end,
+  get_aux_switch_pos = function() return state.switch_pos or 0 end,
 })
-Motors_6DoF = binding('Motors_6DoF', {add_motor = false, init = true})
-MotorsMatrix = binding('MotorsMatrix', {add_motor_raw = false, init = true,
-                                        set_throttle_factor = true})
-attitude_control = binding('attitude_control', {set_offset_roll_pitch = false,
+env.Motors_6DoF = binding('Motors_6DoF', {add_motor = false, init = true})
+env.MotorsMatrix = binding('MotorsMatrix', {add_motor_raw = false, init = true,
+                                            set_throttle_factor = true})
+env.attitude_control = binding('attitude_control', {set_offset_roll_pitch = false,
   set_forward_enable = false, set_lateral_enable = false})
-rc = binding('rc', {find_channel_for_option = function(opt)
-  if _STUDIO_STATE.switch_pos == nil then return nil end
+env.rc = binding('rc', {find_channel_for_option = function(opt)
+  if state.switch_pos == nil then return nil end
   return channel
 end})
-gcs = binding('gcs', {send_text = false})
-motors = binding('motors', {set_frame_string = false})
-arming = binding('arming', {is_armed = function() return _STUDIO_STATE.armed end})
-ahrs = binding('ahrs', {get_roll = 0.0, get_pitch = 0.0, get_yaw = 0.0})
-param = binding('param', {get = function(name) return _STUDIO_STATE.params[name] end})
+env.gcs = binding('gcs', {send_text = false})
+env.motors = binding('motors', {set_frame_string = false})
+env.arming = binding('arming', {is_armed = function() return state.armed end})
+env.ahrs = binding('ahrs', {get_roll = 0.0, get_pitch = 0.0, get_yaw = 0.0})
+env.param = binding('param', {get = function(name) return state.params[name] end})
+
+-- Nothing dangerous stays in the runtime's own globals either.
+local loaded = package.loaded
+for _, name in pairs({"python", "os", "io", "package", "require", "dofile", "loadfile", "load",
+                      "loadstring", "debug", "collectgarbage", "print", "getmetatable",
+                      "setmetatable", "utf8"}) do
+  loaded[name] = nil
+  _G[name] = nil
+end
+string.dump = nil
+
+handle.calls, handle.state = calls, state
+function handle.load(text, name) return sload(text, name, "t", env) end
+function handle.enter() used, started, wall = 0, clock(), time() end
+sethook(hook, "", PERIOD)
+return handle
 """
 
 
 class LuaScriptError(Exception):
-    """The script did not load or raised an error while running."""
+    """The script did not load, raised an error, or broke a sandbox limit."""
 
 
 @dataclass(frozen=True)
@@ -71,9 +209,32 @@ class LuaCall:
     name: str
     """``"Motors_6DoF:add_motor"`` etc."""
     args: tuple[Any, ...]
-    """Python values of the arguments (numbers, booleans, strings)."""
+    """Python values of the arguments (numbers, booleans, strings; others as their text)."""
     types: tuple[str, ...]
     """Lua types of the arguments: ``integer``, ``float``, ``boolean``, ``string``, ..."""
+
+
+def _refuse_attribute(obj: object, name: object, is_setting: bool) -> None:
+    """lupa attribute filter: Lua may not read or write any attribute of a Python object."""
+    raise AttributeError("the Lua sandbox has no access to Python objects")
+
+
+def _message(exc: BaseException) -> str:
+    """One line (at most ~200 characters) describing a Lua or harness failure."""
+    from lupa import lua53
+
+    if isinstance(exc, (lua53.LuaMemoryError, MemoryError)):
+        return (f"the script exceeded the sandbox's memory limit of "
+                f"{MAX_MEMORY_BYTES // (1024 * 1024)} MB")
+    text = str(exc).strip()
+    first = text.splitlines()[0] if text else type(exc).__name__
+    return plain_line(first, limit=200)
+
+
+def _py(value: Any) -> Any:
+    if isinstance(value, bytes):
+        return value.decode("utf-8", errors="replace")
+    return value if isinstance(value, (bool, int, float, str)) or value is None else str(value)
 
 
 @dataclass
@@ -86,51 +247,76 @@ class LuaRun:
     """The function the script returned for the scheduler (or None)."""
     interval_ms: Any = None
     """The rescheduling interval the script returned (or None)."""
+    _handle: Any = None
     _lua: Any = None
     _seen: int = 0
 
     def set_state(self, *, armed: bool | None = None, switch_pos: int | None = None) -> None:
         """Change the fake vehicle state seen by the next update call."""
-        state = self._lua.globals()["_STUDIO_STATE"]
+        state = self._handle.state
         if armed is not None:
-            state.armed = armed
+            state.armed = bool(armed)
         if switch_pos is not None:
-            state.switch_pos = switch_pos
+            state.switch_pos = int(switch_pos)
 
     def step(self) -> list[LuaCall]:
         """Call the returned update function once; return the calls it made."""
         if self.update is None:
             raise LuaScriptError("the script returned no update function to call again")
         start = len(self.calls)
-        try:
-            result = self.update()
-        except Exception as exc:
-            raise LuaScriptError(f"update() raised: {_first_line(exc)}") from None
-        self._collect()
-        if isinstance(result, tuple) and result:
-            self.update = result[0]
-            self.interval_ms = result[1] if len(result) > 1 else None
+        result = self._enter(self.update, "update() raised")
+        self._take_result(result)
         return self.calls[start:]
 
+    def _enter(self, function: Any, what: str) -> Any:
+        """Call a Lua function under a fresh budget; every failure is a LuaScriptError."""
+        try:
+            self._handle.enter()
+            result = function()
+        except Exception as exc:
+            with contextlib.suppress(LuaScriptError):
+                self._collect()
+            raise LuaScriptError(f"{what}: {_message(exc)}") from None
+        if self._handle.spent:  # e.g. a coroutine hit the budget and the script went on
+            raise LuaScriptError(f"{what}: the script ran too long (a coroutine exceeded the "
+                                 "sandbox's instruction or time budget)")
+        self._collect()
+        return result
+
+    def _take_result(self, result: Any) -> None:
+        if isinstance(result, tuple):
+            self.update = result[0] if result else None
+            self.interval_ms = _py(result[1]) if len(result) > 1 else None
+        elif result is not None and callable(result):
+            self.update, self.interval_ms = result, None
+        else:
+            self.update, self.interval_ms = None, None
+
     def _collect(self) -> None:
-        table = self._lua.globals()["_STUDIO_CALLS"]
-        total = len(table)
-        for k in range(self._seen + 1, total + 1):
-            entry = table[k]
-            n = int(entry.n)
-            args = tuple(_py(entry.args[i]) for i in range(1, n + 1))
-            types = tuple(str(entry.types[i]) for i in range(1, n + 1))
-            self.calls.append(LuaCall(str(entry.name), args, types))
-        self._seen = total
+        try:
+            table = self._handle.calls
+            total = len(table)
+            for k in range(self._seen + 1, total + 1):
+                entry = table[k]
+                n = int(entry.n)
+                args = tuple(_py(entry.args[i]) for i in range(1, n + 1))
+                types = tuple(str(entry.types[i]) for i in range(1, n + 1))
+                self.calls.append(LuaCall(str(entry.name), args, types))
+            self._seen = total
+        except Exception as exc:
+            raise LuaScriptError(f"unreadable call record: {_message(exc)}") from None
 
 
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
+def new_runtime() -> tuple[Any, Any]:
+    """A fresh sandboxed runtime and the prelude's handle (``calls``, ``state``, ``load``...)."""
+    from lupa import lua53
 
-
-def _py(value: Any) -> Any:
-    return value if isinstance(value, (bool, int, float, str)) or value is None else str(value)
+    lua = lua53.LuaRuntime(register_eval=False, register_builtins=False,
+                           attribute_filter=_refuse_attribute, max_memory=MAX_MEMORY_BYTES,
+                           unpack_returned_tuples=False)
+    handle = lua.execute(_PRELUDE, INSTRUCTION_BUDGET, HOOK_PERIOD, CPU_SECONDS, WALL_SECONDS,
+                         MAX_CALLS, MAX_ARGS, name="=studio-prelude", mode="t")
+    return lua, handle
 
 
 def run_script(
@@ -142,28 +328,20 @@ def run_script(
     ``switch_pos`` None means no RC channel has the scripting option; otherwise the
     fake channel reports that aux switch position (0 low, 1 mid, 2 high).
     """
-    from lupa import lua54
-
-    lua = lua54.LuaRuntime(register_eval=False, unpack_returned_tuples=True)
-    lua.execute(_PRELUDE)
-    run = LuaRun(_lua=lua)
+    lua, handle = new_runtime()
+    run = LuaRun(_handle=handle, _lua=lua)
     run.set_state(armed=armed)
     if switch_pos is not None:
         run.set_state(switch_pos=switch_pos)
-    loaded = lua.globals().load(text, "=" + chunk_name)
+    try:
+        handle.enter()
+        loaded = handle.load(text, "=" + chunk_name)
+    except Exception as exc:
+        raise LuaScriptError(f"Lua load failed: {_message(exc)}") from None
     chunk = loaded[0] if isinstance(loaded, tuple) else loaded
     if chunk is None:
         message = loaded[1] if isinstance(loaded, tuple) and len(loaded) > 1 else "syntax error"
-        raise LuaScriptError(f"Lua syntax error: {message}")
-    try:
-        result = chunk()
-    except Exception as exc:
-        run._collect()
-        raise LuaScriptError(f"Lua runtime error: {_first_line(exc)}") from None
-    run._collect()
-    if isinstance(result, tuple) and result:
-        run.update = result[0]
-        run.interval_ms = result[1] if len(result) > 1 else None
-    elif result is not None and callable(result):
-        run.update = result
+        raise LuaScriptError(f"Lua syntax error: {plain_line(_py(message), limit=200)}")
+    result = run._enter(chunk, "Lua runtime error")
+    run._take_result(result)
     return run

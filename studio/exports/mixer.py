@@ -28,6 +28,7 @@ import numpy as np
 from studio.allocation import WRENCH_AXES, allocation
 from studio.design import Design, design_hash
 from studio.exports.bundle import ExportResult, register_format
+from studio.exports.escape import csv_comment, display_name, markdown_text
 from studio.exports.factors import (
     COMMAND_FLU,
     COMMAND_UNITS,
@@ -89,7 +90,7 @@ def mixer_csv(design: Design) -> bytes:
     """``mixer.csv``: one row per motor, columns :data:`CSV_COLUMNS`, ``#`` header lines."""
     f = mixer_factors(design)
     buf = io.StringIO()
-    buf.write(f"# Mixer table of {provenance(design)}\n")
+    buf.write(csv_comment(f"Mixer table of {provenance(design)}") + "\n")
     buf.write("# Frames: FLU = x forward, y left, z up; FRD = x forward, y right, z down. "
               "Positions in m, axes are unit thrust directions.\n")
     buf.write("# spin: ccw/cw seen from above. roll..right: normalised firmware factors (FRD). "
@@ -118,7 +119,7 @@ def mixer_dict(design: Design) -> dict[str, Any]:
             "pinv": {axis: _r(f.pinv_flu[i, k]) for k, axis in enumerate(WRENCH_AXES)},
         })
     return {
-        "design": design.name,
+        "design": display_name(design.name),
         "design_hash": design_hash(design),
         "rotor_count": f.rotor_count,
         "rank": f.rank,
@@ -152,7 +153,7 @@ def mixer_markdown(design: Design) -> bytes:
     """``mixer.md``: the three tables with their units and the normalisation."""
     f = mixer_factors(design)
     rows = _rows(f)
-    out = [f"# Mixer of {provenance(design)}\n"]
+    out = [f"# Mixer of {markdown_text(provenance(design))}\n"]
     actuation = "fully actuated" if f.fully_actuated else "not fully actuated"
     missing = f"; missing axes: {', '.join(f.missing_axes)}" if f.missing_axes else ""
     out.append(f"Rank of A: {f.rank} ({actuation}{missing}).\n")

@@ -22,6 +22,7 @@ from studio.allocation import allocation
 from studio.design import Design
 from studio.exports import validate
 from studio.exports.bundle import ExportResult, register_format
+from studio.exports.escape import px4_comment
 from studio.exports.factors import mixer_factors
 from studio.exports.text import provenance, sig
 
@@ -41,7 +42,7 @@ def px4_params(design: Design) -> bytes:
     km = design.drag_to_thrust_m
     tilted = any(abs(az - 1.0) > 1e-9 for az in f.axes_flu[:, 2])
     lines = [
-        f"# PX4 control allocation for {provenance(design)}",
+        px4_comment(f"PX4 control allocation for {provenance(design)}"),
         "# Load in QGroundControl: Parameters > Tools > Load from file, then reboot.",
         "# PX4 rotor k is studio rotor k+1 (rotor 1 front-right, clockwise seen from above).",
         "# Frame FRD (x forward, y right, z down); positions in m from the studio's body origin.",

@@ -11,8 +11,9 @@ naming the check, the measured value and the limit:
    documented size of one unit of their own axis).
 2. :func:`check_standard_frame` — parallel X designs: exported roll/pitch/yaw equal
    ArduPilot's built-in factors after the exported motor map.
-3. :func:`check_lua_6dof` / :func:`check_lua_matrix` — the script runs in Lua 5.4
-   with recording fakes: syntax, argument count/types/order, motors 0..n−1, ``init(n)``.
+3. :func:`check_lua_6dof` / :func:`check_lua_matrix` — the script runs in a sandboxed
+   Lua 5.3 (:mod:`studio.exports.lua_harness`) with recording fakes: syntax, argument
+   count/types/order, motors 0..n−1, ``init(n)``.
 4. :func:`check_px4` — PX4's effectiveness rebuilt from the exported CA_ parameters
    equals the studio's A (FRD) up to the CT scale.
 5. :func:`check_fully_actuated` — 6DoF only for rank-6 designs (refusal names rank
@@ -38,8 +39,9 @@ from studio.exports.apm_mixing import (
     squared_speeds,
 )
 from studio.exports.bundle import ExportError
+from studio.exports.escape import quoted
 from studio.exports.factors import COMMANDS, allocation_frd, command_wrench_frd, mixer_factors
-from studio.exports.lua_harness import LuaCall, LuaScriptError, run_script
+from studio.exports.lua_harness import INTERPRETER, LuaCall, LuaScriptError, run_script
 
 COUPLING_LIMIT = 0.01
 """Largest allowed cross-coupling (and gain error) in the mixing round trip: 1 %."""
@@ -64,8 +66,8 @@ def check_fully_actuated(design: Design) -> dict[str, Any]:
     alloc = allocation(design)
     if not alloc.fully_actuated:
         raise ExportError(
-            f"'{design.name}' is not fully actuated: rank of A = {alloc.rank} < 6, missing axes "
-            f"{', '.join(alloc.missing_axes)}; a 6DoF export is refused (the 4-DOF exports "
+            f"{quoted(design.name)} is not fully actuated: rank of A = {alloc.rank} < 6, missing "
+            f"axes {', '.join(alloc.missing_axes)}; a 6DoF export is refused (the 4-DOF exports "
             "mixer, apm-matrix, apm-standard and px4 still work)",
             check="fully_actuated", refused=True,
             details={"rank": alloc.rank, "missing_axes": list(alloc.missing_axes)})
@@ -83,7 +85,7 @@ def parse_parm(text: str, *, check: str = "parm_format") -> dict[str, float]:
             continue
         m = _PARM_LINE.match(line)
         if m is None:
-            raise _fail(check, f"line {lineno} {raw!r} is not 'NAME,VALUE' (comments only on "
+            raise _fail(check, f"line {lineno} {raw[:80]!r} is not 'NAME,VALUE' (comments only on "
                                "their own lines starting with '#')", line=lineno)
         name, value = m.group(1), float(m.group(2))
         if name in params:
@@ -223,7 +225,7 @@ def check_lua_6dof(text: str, n: int) -> tuple[dict[str, Any], Motor6DoF, tuple[
     factors = np.array([[float(v) for v in c.args[1:7]] for c in by_motor])
     motors = Motor6DoF.from_matrix(factors, [bool(c.args[7]) for c in by_motor])
     offsets = (float(offset.args[0]), float(offset.args[1]))
-    report = {"passed": True, "interpreter": "Lua 5.4 (lupa)", "add_motor_calls": len(adds),
+    report = {"passed": True, "interpreter": INTERPRETER, "add_motor_calls": len(adds),
               "init": n, "roll_pitch_offset_deg": list(offsets), "mode_switch": hook}
     return report, motors, offsets
 
@@ -251,7 +253,7 @@ def check_lua_matrix(text: str, n: int) -> tuple[dict[str, Any], np.ndarray]:
         if not 0 <= int(call.args[0]) < n:
             raise _fail(check, f"set_throttle_factor motor {call.args[0]} outside 0..{n - 1}")
         factors[int(call.args[0]), 3] = float(call.args[1])
-    return {"passed": True, "interpreter": "Lua 5.4 (lupa)", "add_motor_raw_calls": len(adds),
+    return {"passed": True, "interpreter": INTERPRETER, "add_motor_raw_calls": len(adds),
             "init": n}, factors
 
 
@@ -384,11 +386,11 @@ def parse_px4_params(text: str) -> dict[str, float]:
             continue
         parts = line.split("\t")
         if len(parts) != 5:
-            raise _fail("px4", f"line {lineno} {raw!r}: expected 5 tab-separated fields")
+            raise _fail("px4", f"line {lineno} {raw[:80]!r}: expected 5 tab-separated fields")
         try:
             params[parts[2]] = float(parts[3])
         except ValueError:
-            raise _fail("px4", f"line {lineno}: value {parts[3]!r} is not a number") from None
+            raise _fail("px4", f"line {lineno}: value {parts[3][:80]!r} is not a number") from None
     return params
 
 

@@ -1,4 +1,8 @@
-"""``modelDescription.xml`` (FMI 2.0, Co-Simulation and Model Exchange in one FMU)."""
+"""``modelDescription.xml`` (FMI 2.0, Co-Simulation and Model Exchange in one FMU).
+
+Written with :mod:`xml.etree.ElementTree` (no string templates, no comments); the design
+name reaches it only through :func:`studio.exports.escape.xml_text`.
+"""
 
 from __future__ import annotations
 
@@ -6,10 +10,14 @@ import uuid
 import xml.etree.ElementTree as ET
 
 from studio.design import Design, design_hash
+from studio.exports.escape import display_name, xml_text
 from studio.fmu.layout import UNITS, Layout
 
 C_SOURCES: tuple[str, ...] = ("fmi2_plant.c", "plant.c")
 """C files compiled into the binary (listed as ``<SourceFiles>``); headers sit beside them."""
+
+IDENTIFIER_LIMIT = 64
+"""Longest model identifier (it names the binary and prefixes nothing else)."""
 
 GENERATION_TOOL = "studio (multirotor design studio) FMU exporter"
 """``generationTool`` attribute."""
@@ -21,10 +29,14 @@ def fmu_guid(design: Design) -> str:
 
 
 def model_identifier(design: Design) -> str:
-    """A C identifier from the design name (the binary is ``<identifier>.so``)."""
-    out = "".join(c if c.isascii() and (c.isalnum() or c == "_") else "_" for c in design.name)
+    """A C identifier from the design name (the binary is ``<identifier>.so``).
+
+    ASCII letters, digits and ``_`` only, at most :data:`IDENTIFIER_LIMIT` characters.
+    """
+    name = str(design.name)[:IDENTIFIER_LIMIT]
+    out = "".join(c if c.isascii() and (c.isalnum() or c == "_") else "_" for c in name)
     out = out.strip("_") or "plant"
-    return out if not out[0].isdigit() else f"m_{out}"
+    return out if not out[0].isdigit() else f"m_{out}"[:IDENTIFIER_LIMIT]
 
 
 def _fmt(value: float) -> str:
@@ -35,12 +47,13 @@ def model_description_xml(design: Design, lay: Layout, *, identifier: str, guid:
     """The XML document (UTF-8 bytes) for ``design``'s FMU with variable table ``lay``."""
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0",
-        "modelName": design.name,
+        "modelName": xml_text(display_name(design.name)),
         "guid": guid,
-        "description": (f"Multirotor plant of design '{design.name}': Newton–Euler rigid body "
-                        "(seed Eq 2.30–2.32), gravity with CoG offset, gyroscopic rotor torque, "
-                        "first-order rotor lag with saturation, disturbance wrench input; FLU "
-                        "body frame, z-up inertial frame, quaternion attitude."),
+        "description": xml_text(
+            f"Multirotor plant of design '{display_name(design.name)}': Newton–Euler rigid body "
+            "(seed Eq 2.30–2.32), gravity with CoG offset, gyroscopic rotor torque, "
+            "first-order rotor lag with saturation, disturbance wrench input; FLU "
+            "body frame, z-up inertial frame, quaternion attitude.", limit=600),
         "generationTool": GENERATION_TOOL,
         "variableNamingConvention": "flat",
         "numberOfEventIndicators": "0",

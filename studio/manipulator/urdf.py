@@ -65,77 +65,87 @@ def matrix_to_rpy(r: ArrayLike) -> Vec:
     return np.array([math.atan2(r[0, 1], r[1, 1]), math.pi / 2, 0.0])
 
 
-def _origin(t: ArrayLike) -> str:
+def _origin(parent: ET.Element, t: ArrayLike) -> None:
     t = np.asarray(t, dtype=float)
-    return f'<origin xyz="{_nums(t[:3, 3])}" rpy="{_nums(matrix_to_rpy(t[:3, :3]))}"/>'
+    ET.SubElement(parent, "origin",
+                  {"xyz": _nums(t[:3, 3]), "rpy": _nums(matrix_to_rpy(t[:3, :3]))})
 
 
-def _inertial(mass: float, com: ArrayLike, inertia: ArrayLike, indent: str) -> str:
+def _inertial(parent: ET.Element, mass: float, com: ArrayLike, inertia: ArrayLike) -> None:
     i = np.asarray(inertia, dtype=float)
-    return (f"{indent}<inertial>\n"
-            f'{indent}  <origin xyz="{_nums(com)}" rpy="0 0 0"/>\n'
-            f'{indent}  <mass value="{_num(mass)}"/>\n'
-            f'{indent}  <inertia ixx="{_num(i[0, 0])}" iyy="{_num(i[1, 1])}" izz="{_num(i[2, 2])}" '
-            f'ixy="{_num(i[0, 1])}" ixz="{_num(i[0, 2])}" iyz="{_num(i[1, 2])}"/>\n'
-            f"{indent}</inertial>\n")
+    inertial = ET.SubElement(parent, "inertial")
+    ET.SubElement(inertial, "origin", {"xyz": _nums(com), "rpy": "0 0 0"})
+    ET.SubElement(inertial, "mass", {"value": _num(mass)})
+    ET.SubElement(inertial, "inertia", {
+        "ixx": _num(i[0, 0]), "iyy": _num(i[1, 1]), "izz": _num(i[2, 2]),
+        "ixy": _num(i[0, 1]), "ixz": _num(i[0, 2]), "iyz": _num(i[1, 2])})
+
+
+def _joint(robot: ET.Element, name: str, kind: str, parent: str, child: str,
+           placement: ArrayLike | None) -> ET.Element:
+    joint = ET.SubElement(robot, "joint", {"name": name, "type": kind})
+    if placement is None:
+        ET.SubElement(joint, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})
+    else:
+        _origin(joint, placement)
+    ET.SubElement(joint, "parent", {"link": parent})
+    ET.SubElement(joint, "child", {"link": child})
+    return joint
+
+
+def robot_name(design: Design) -> str:
+    """The URDF ``<robot name>``: the design name as ASCII letters, digits, ``-``, ``_`` (≤ 64)."""
+    name = "".join(ch if ch.isascii() and (ch.isalnum() or ch in "-_") else "_"
+                   for ch in str(design.name)[:64])
+    return name.strip("_") or "design"
+
+
+URDF_COMMENT = (" Multirotor Design Studio URDF export. FLU body frame (x forward, y left, z up), "
+                "SI units. ")
+"""The one XML comment of an exported URDF (fixed text: comments never carry design text)."""
 
 
 def urdf_text(design: Design, *, arm: ArmModel | None = None) -> str:
-    """URDF (text) of the body as ``base_link`` with the design's arm (if any) attached."""
+    """URDF (text) of the body as ``base_link`` with the design's arm (if any) attached.
+
+    Written with :mod:`xml.etree.ElementTree`: the only design text is the ``<robot
+    name>`` (:func:`robot_name`); the comment is fixed text.
+    """
     body = design.body
     c = np.asarray(body.cog_offset_m, dtype=float)
     j_com = np.asarray(body.inertia_kg_m2) - body.mass_kg * (c @ c * np.eye(3) - np.outer(c, c))
-    robot = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in design.name)
-    out = [
-        '<?xml version="1.0"?>\n',
-        f"<!-- Multirotor Design Studio: design {design.name!r}. FLU body frame (x forward, "
-        "y left, z up), SI units. -->\n",
-        f'<robot name="{robot}">\n',
-        '  <link name="base_link">\n',
-        _inertial(body.mass_kg, c, j_com, "    "),
-        "  </link>\n",
-    ]
+    robot = ET.Element("robot", {"name": robot_name(design)})
+    robot.append(ET.Comment(URDF_COMMENT))
+    _inertial(ET.SubElement(robot, "link", {"name": "base_link"}), body.mass_kg, c, j_com)
     if arm is None and design.manipulator is not None:
         arm = arm_model(design)
     if arm is not None:
-        out += [
-            '  <link name="arm_mount"/>\n',
-            '  <joint name="arm_mount_joint" type="fixed">\n',
-            f"    {_origin(arm.mount)}\n",
-            '    <parent link="base_link"/>\n    <child link="arm_mount"/>\n',
-            "  </joint>\n",
-        ]
+        ET.SubElement(robot, "link", {"name": "arm_mount"})
+        _joint(robot, "arm_mount_joint", "fixed", "base_link", "arm_mount", arm.mount)
         parent = "arm_mount"
         for i in range(arm.row_count):
             last = i == arm.row_count - 1
-            link = "arm_tool" if last else f"arm_frame{i + 1}"
+            link_name = "arm_tool" if last else f"arm_frame{i + 1}"
             j = int(arm.joint_of_row[i])
-            out.append(f'  <link name="{link}">\n')
+            link = ET.SubElement(robot, "link", {"name": link_name})
             if arm.masses[i] > 0.0:
-                out.append(_inertial(arm.masses[i], arm.coms[i], arm.inertias[i], "    "))
-            out.append("  </link>\n")
+                _inertial(link, arm.masses[i], arm.coms[i], arm.inertias[i])
             name = f"arm_joint{j + 1}" if j >= 0 else f"arm_row{i + 1}_fixed"
             kind = "revolute" if j >= 0 else "fixed"
-            out += [f'  <joint name="{name}" type="{kind}">\n',
-                    f"    {_origin(arm.placements[i])}\n",
-                    f'    <parent link="{parent}"/>\n    <child link="{link}"/>\n']
+            joint = _joint(robot, name, kind, parent, link_name, arm.placements[i])
             if j >= 0:
-                out += [f'    <axis xyz="{_nums(arm.axes[i])}"/>\n',
-                        f'    <limit lower="{_num(arm.lower[j])}" upper="{_num(arm.upper[j])}" '
-                        f'effort="{_num(SERVO_EFFORT_N_M)}" '
-                        f'velocity="{_num(SERVO_SPEED_RAD_S)}"/>\n']
-            out.append("  </joint>\n")
-            parent = link
+                ET.SubElement(joint, "axis", {"xyz": _nums(arm.axes[i])})
+                ET.SubElement(joint, "limit", {
+                    "lower": _num(arm.lower[j]), "upper": _num(arm.upper[j]),
+                    "effort": _num(SERVO_EFFORT_N_M), "velocity": _num(SERVO_SPEED_RAD_S)})
+            parent = link_name
         if arm.payload_kg > 0.0:
-            out += ['  <link name="arm_payload">\n',
-                    _inertial(arm.payload_kg, np.zeros(3), np.zeros((3, 3)), "    "),
-                    "  </link>\n",
-                    '  <joint name="arm_payload_joint" type="fixed">\n',
-                    '    <origin xyz="0 0 0" rpy="0 0 0"/>\n',
-                    '    <parent link="arm_tool"/>\n    <child link="arm_payload"/>\n',
-                    "  </joint>\n"]
-    out.append("</robot>\n")
-    return "".join(out)
+            payload = ET.SubElement(robot, "link", {"name": "arm_payload"})
+            _inertial(payload, arm.payload_kg, np.zeros(3), np.zeros((3, 3)))
+            _joint(robot, "arm_payload_joint", "fixed", "arm_tool", "arm_payload", None)
+    ET.indent(robot, space="  ")
+    text = ET.tostring(robot, encoding="unicode")
+    return f'<?xml version="1.0" encoding="utf-8"?>\n{text}\n'
 
 
 # ----------------------------------------------------------------------------- import
