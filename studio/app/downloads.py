@@ -92,7 +92,8 @@ class Downloads:
             message = getattr(exc, "message", None) or f"{type(exc).__name__}: {exc}"
             if type(exc).__name__ != "ExportError":
                 traceback.print_exc()
-            self.session.show_message("export", f"Export {fmt} failed: {message}",
+            verb = "refused" if getattr(exc, "refused", False) else "failed"
+            self.session.show_message("export", f"Export {fmt} {verb}: {message}",
                                       kind="error")
             return
         finally:

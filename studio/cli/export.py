@@ -1,12 +1,15 @@
-"""``studio export DESIGN --format mixer|apm|px4|all [--out exports/] [--force]``.
+"""``studio export DESIGN --format FORMAT [--out exports/] [--force]``.
 
-Writes one validated bundle folder ``<out>/<design-name>-<short-hash>/`` through
-:func:`studio.exports.write_bundle`. ``--format`` may be repeated or comma-separated
-(``--format mixer,px4``); besides ``mixer``, ``apm``, ``px4`` and ``all`` it takes
-``apm-6dof``, ``apm-matrix``, ``apm-standard`` and formats registered by plugins
-(e.g. ``fmu``, ``urdf``). Exit codes: 0 written, 1 a validation failed, 2 bad input
-or refused request (unknown format, design not fully actuated for 6DoF, folder
-exists without ``--force``). Nothing is written unless every check passes.
+Writes one validated bundle folder per design hash, ``<out>/<design-name>-<short-hash>/``
+with ``manifest.json``, through :func:`studio.exports.bundle.export_bundle`. ``--format``
+may be repeated or comma-separated (``--format mixer,px4``); the help lists every
+registered format. Exporting a format into an existing bundle adds its files (the other
+formats' files are kept byte for byte); a format the bundle already has is refused unless
+``--force``, which re-creates exactly the formats named. ``all`` is every format of ``all``
+that can serve the design (the others are listed as skipped, with the reason); a format
+named explicitly that cannot serve the design is refused with the reason and the formats
+that can. Exit codes: 0 written, 1 a validation failed, 2 bad input or refused request.
+Nothing is written unless every check passes.
 """
 
 from __future__ import annotations
@@ -19,6 +22,15 @@ from typing import Any
 from studio.design import load
 
 
+def _format_help() -> str:
+    from studio.exports.bundle import FORMAT_DESCRIPTIONS, NOT_IN_ALL, format_names
+
+    lines = [f"{n}: {FORMAT_DESCRIPTIONS.get(n) or n}"
+             + (" [not in all]" if n in NOT_IN_ALL else "") for n in format_names()]
+    return ("export format; repeat or comma-separate for several. all = every format not "
+            "marked [not in all] that can serve the design. Formats: " + "; ".join(lines))
+
+
 def register(sub: Any) -> None:
     """Add the ``export`` sub-command."""
     parser = sub.add_parser(
@@ -28,12 +40,12 @@ def register(sub: Any) -> None:
     parser.add_argument("design", metavar="DESIGN", help="preset name or design TOML file")
     parser.add_argument(
         "--format", dest="formats", action="append", required=True, metavar="FORMAT",
-        help="mixer, apm, px4 or all (also apm-6dof, apm-matrix, apm-standard and plugin "
-             "formats); repeat or comma-separate for several")
+        help=_format_help())
     parser.add_argument("--out", type=Path, default=Path("exports"),
                         help="folder that receives the bundle folder (default: exports/)")
     parser.add_argument("--force", action="store_true",
-                        help="replace an existing bundle folder of the same design")
+                        help="re-create the named formats if the design's bundle already has "
+                             "them (its other formats are kept)")
     parser.set_defaults(func=run)
 
 
@@ -62,52 +74,41 @@ def _summary(validation: dict[str, Any]) -> str:
     return "validation passed: " + "; ".join(bits)
 
 
-class _Progress:
-    """Progress on stderr for multi-format exports (tqdm, as ``studio simulate``; silent for one
-    format)."""
-
-    def __init__(self, total: int) -> None:
-        self._bar: Any = None
-        if total > 1:
-            from tqdm import tqdm
-
-            self._bar = tqdm(total=total + 1, desc="exporting", file=sys.stderr, leave=False)
-
-    def __enter__(self) -> _Progress:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._bar is not None:
-            self._bar.close()
-
-    def __call__(self, step: str, done: int, total: int) -> None:
-        if self._bar is not None:
-            self._bar.set_description(f"export {step}")
-            self._bar.n = done
-            self._bar.refresh()
-
-
 def run(args: argparse.Namespace) -> int:
-    """Export; print the folder and a one-line validation summary."""
-    import json
-
-    from studio.exports import ExportError, resolve_formats, write_bundle
+    """Export; print the folder, what was kept or skipped and a one-line validation summary."""
+    from studio.cli.progress import Progress
+    from studio.exports import ExportError
+    from studio.exports.bundle import export_bundle, plan_formats
+    from studio.files import OutputError
 
     design = load(args.design)
     try:
-        names = resolve_formats(args.formats)
-        with _Progress(len(names)) as progress:
-            folder = write_bundle(design, names, out_dir=args.out, force=args.force,
-                                  progress=progress)
+        names, _skipped = plan_formats(design, args.formats)
+        with Progress(len(names) + 1, desc="export", enabled=len(names) > 1) as bar:
+            outcome = export_bundle(design, args.formats, out_dir=args.out, force=args.force,
+                                    progress=lambda step, done, _t: bar.update_to(done, step))
     except ExportError as exc:
         kind = "refused" if exc.refused else "failed validation"
         print(f"studio: export {kind}: {exc.message}", file=sys.stderr)
         print("studio: nothing was written", file=sys.stderr)
         return 2 if exc.refused else 1
+    except OutputError as exc:
+        print(f"studio: cannot write the export into {args.out}: {exc.message}", file=sys.stderr)
+        print("studio: nothing was written", file=sys.stderr)
+        return 2
     except OSError as exc:
         print(f"studio: cannot write the export into {args.out}: {exc}", file=sys.stderr)
+        print("studio: nothing was written (an existing bundle is unchanged)", file=sys.stderr)
         return 2
-    manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
-    print(f"wrote {folder}/ ({len(manifest['files'])} files: {', '.join(names)})")
-    print(_summary(manifest["validation"]))
+    for line in outcome.cleaned:
+        print(f"studio: {line}", file=sys.stderr)
+    files = outcome.manifest["files"]
+    plural = "" if len(files) == 1 else "s"
+    print(f"wrote {outcome.folder}/ ({len(files)} file{plural}: {', '.join(outcome.written)})")
+    if outcome.kept:
+        print(f"  kept from the existing bundle, unchanged: {', '.join(outcome.kept)}")
+    for fmt, reason in outcome.skipped.items():
+        print(f"  skipped {fmt}: {reason}")
+    validation = outcome.manifest["validation"]
+    print(_summary({f: validation[f] for f in outcome.written}))
     return 0

@@ -1,37 +1,73 @@
-"""``studio simulate DESIGN --scenario NAME [--out DIR] [--duration S]``: fly a scenario.
+"""``studio simulate DESIGN --scenario NAME [--out DIR] [--duration S] [--dt S]``: fly a scenario.
 
 Writes ``<name>.csv`` (time series), ``<name>.json`` (summary) and ``<name>.html``
-(interactive plots) into DIR, each atomically. Exit codes: 0 passed, 1 the run
-diverged or missed its criterion (files are still written), 2 bad input.
+(interactive plots) into DIR. Exit codes: 0 passed, 1 the run diverged or missed its
+criterion (files are still written), 2 bad input (nothing is run or written).
+
+Before the run: ``--duration`` and ``--dt`` are checked against the size bounds of
+:func:`studio.simulate.check_run_size`, and DIR against what the file system allows
+(:func:`studio.files.check_output_dir`: names, folders, a write probe, free space for the
+CSV). After it: when DIR is new or holds only this run's earlier files, the files are
+written into a hidden staging folder that replaces DIR in one atomic step (a kill leaves
+the previous run or the new one, never a mix); otherwise (DIR is shared with other files)
+each file is replaced atomically on its own, the JSON summary last.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
 from studio.design import load
-from studio.files import write_atomic
+from studio.files import (
+    OutputError,
+    check_output_dir,
+    clean_stale,
+    is_staging,
+    make_staging_dir,
+    remove_tree,
+    swap_into_place,
+    write_atomic,
+    write_step,
+)
 from studio.scenarios import SCENARIOS, ScenarioError, run_scenario, scenario_names
+from studio.simulate import MAX_DT_S, MAX_DURATION_S, MAX_STEPS, MIN_DT_S, check_run_size
+
+STEM_MAX_BYTES = 200
+"""Longest file-name stem (bytes) derived from the design name, so names stay < 255 bytes."""
+
+
+def _quote(text: str, limit: int = 40) -> str:
+    return repr(text if len(text) <= limit else text[: limit - 1] + "…")
 
 
 def _positive(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+        raise argparse.ArgumentTypeError(f"{_quote(text)} is not a number of seconds") from None
     if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a number of seconds > 0")
+        raise argparse.ArgumentTypeError(f"{_quote(text)}: must be a number of seconds > 0")
+    return value
+
+
+def _duration(text: str) -> float:
+    value = _positive(text)
+    if value > MAX_DURATION_S:
+        raise argparse.ArgumentTypeError(f"{_quote(text)}: at most {MAX_DURATION_S:g} s")
     return value
 
 
 def _step(text: str) -> float:
     value = _positive(text)
-    if value > 0.02:
-        raise argparse.ArgumentTypeError(f"{text!r}: the step must be at most 0.02 s")
+    if not MIN_DT_S <= value <= MAX_DT_S:
+        raise argparse.ArgumentTypeError(
+            f"{_quote(text)}: the step must satisfy {MIN_DT_S:g} <= dt <= {MAX_DT_S:g} s")
     return value
 
 
@@ -49,54 +85,119 @@ def register(sub: Any) -> None:
                         help="one of: " + ", ".join(scenario_names()))
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output folder (default: sim-<design>-<scenario>)")
-    parser.add_argument("--duration", metavar="S", type=_positive, default=None,
-                        help="simulated time in seconds (default: the scenario's)")
+    parser.add_argument("--duration", metavar="S", type=_duration, default=None,
+                        help=f"simulated time in seconds (default: the scenario's); at most "
+                             f"{MAX_DURATION_S:g} s and {MAX_STEPS:,} steps (duration/dt)")
     parser.add_argument("--dt", metavar="S", type=_step, default=1e-3,
-                        help="integration step in seconds (default 0.001, i.e. 1 kHz)")
+                        help=f"integration step in seconds, {MIN_DT_S:g} to {MAX_DT_S:g} "
+                             "(default 0.001, i.e. 1 kHz). Memory stays bounded: long runs "
+                             "record at most 2,000,000 samples and keep large records in "
+                             "an unnamed temporary file")
     parser.add_argument("--no-plots", action="store_true", help="skip the HTML plots")
     parser.set_defaults(func=run)
 
 
 def _slug(text: str) -> str:
     keep = "".join(c if c.isalnum() or c in "-_." else "-" for c in text.strip())
-    return keep.strip("-") or "design"
+    keep = keep.strip("-") or "design"
+    while len(keep.encode()) > STEM_MAX_BYTES:
+        keep = keep[:-1]
+    return keep
+
+
+def _run_folder(out: Path, names: list[str]) -> bool:
+    """True when ``out`` may be replaced as a whole: new, or holding only this run's files."""
+    if not os.path.lexists(out):
+        return True
+    if out.is_symlink() or not out.is_dir() or out == Path.cwd() or out in Path.cwd().parents:
+        return False
+    entries = [e for e in os.listdir(out) if not is_staging(e)]
+    return bool(entries) and set(entries) <= set(names)
+
+
+def _free_space_problem(out: Path, needed: int) -> str | None:
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    try:
+        free = shutil.disk_usage(probe).free
+    except OSError:
+        return None
+    if needed > free:
+        return (f"the CSV of this run needs up to {needed / 1e6:,.0f} MB but {probe} has "
+                f"{free / 1e6:,.0f} MB free")
+    return None
+
+
+def _write(out: Path, files: list[tuple[str, Any]], names: list[str]) -> None:
+    """Write the run's files (module docstring: one atomic folder swap, or file by file)."""
+    if _run_folder(out, names):
+        out.parent.mkdir(parents=True, exist_ok=True)
+        clean_stale(out.parent, out.name)
+        stage = make_staging_dir(out.parent, out.name, ".tmp")
+        write_step("staging folder")
+        try:
+            for name, data in files:
+                write_atomic(stage / name, data)
+            old = swap_into_place(stage, out)
+        except BaseException:
+            shutil.rmtree(stage, ignore_errors=True)
+            raise
+        remove_tree(old)
+        return
+    for name, data in files:
+        write_atomic(out / name, data)  # also removes a killed earlier write's temporary
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; returns the exit code."""
-    from tqdm import tqdm
-
-    from studio.scenarios.output import csv_text, plots_html, summary_json
+    from studio.cli.progress import Progress
+    from studio.scenarios.output import csv_bytes_estimate, csv_chunks, plots_html, summary_json
 
     design = load(args.design)
-    out = Path(args.out) if args.out else Path(f"sim-{_slug(design.name)}-{args.scenario}")
-    if out.exists() and not out.is_dir():
+    duration = (args.duration if args.duration is not None
+                else SCENARIOS[args.scenario].default_duration_s)
+    try:
+        steps = check_run_size(duration, args.dt)
+    except ValueError as exc:
+        print(f"studio simulate: --duration/--dt: {exc}", file=sys.stderr)
+        return 2
+    out = Path(os.path.abspath(args.out if args.out
+                               else f"sim-{_slug(design.name)}-{args.scenario}"))
+    stem = f"{_slug(design.name)}-{args.scenario}"
+    names = [f"{stem}.csv", f"{stem}.json"] + ([] if args.no_plots else [f"{stem}.html"])
+    try:
+        check_output_dir(out, names)
+    except OutputError as exc:
+        print(f"studio simulate: --out {_quote(str(out), 80)}: {exc.message}", file=sys.stderr)
+        print("studio simulate: nothing was run or written", file=sys.stderr)
+        return 2
+    if os.path.lexists(out) and not out.is_dir():
         print(f"studio simulate: --out {out}: exists and is not a folder", file=sys.stderr)
         return 2
-    bar = tqdm(total=1000, desc=f"{args.scenario} {design.name}", file=sys.stderr,
-               unit="‰", leave=False, disable=None)
-
-    def progress(fraction: float) -> None:
-        bar.update(int(fraction * 1000) - bar.n)
-
-    try:
-        result = run_scenario(design, args.scenario, duration_s=args.duration, dt_s=args.dt,
-                              progress=progress)
-    except ScenarioError as exc:
-        bar.close()
-        print(f"studio simulate: {exc}", file=sys.stderr)
-        print("valid scenarios: " + ", ".join(scenario_names()), file=sys.stderr)
+    space = _free_space_problem(out, csv_bytes_estimate(steps // 10 + 1,
+                                                        design.airframe.rotor_count))
+    if space:
+        print(f"studio simulate: --out {out}: {space}; nothing was run", file=sys.stderr)
         return 2
-    finally:
-        bar.close()
-    out.mkdir(parents=True, exist_ok=True)
-    stem = f"{_slug(design.name)}-{args.scenario}"
-    files = [(out / f"{stem}.csv", csv_text(result.sim)), (out / f"{stem}.json",
-                                                          summary_json(result))]
+    with Progress(1000, desc=f"simulate {args.scenario} {design.name}", unit="‰") as bar:
+        try:
+            result = run_scenario(design, args.scenario, duration_s=args.duration, dt_s=args.dt,
+                                  progress=lambda fraction: bar.update_to(fraction * 1000))
+        except ScenarioError as exc:
+            bar.close(finished=False)
+            print(f"studio simulate: {exc}", file=sys.stderr)
+            print("valid scenarios: " + ", ".join(scenario_names()), file=sys.stderr)
+            return 2
+    files: list[tuple[str, Any]] = [(f"{stem}.csv", csv_chunks(result.sim))]
     if not args.no_plots:
-        files.append((out / f"{stem}.html", plots_html(result)))
-    for path, text in files:
-        write_atomic(path, text)
+        files.append((f"{stem}.html", plots_html(result)))
+    files.append((f"{stem}.json", summary_json(result)))  # last: the run's files are complete
+    try:
+        _write(out, files, names)
+    except OSError as exc:
+        print(f"studio simulate: cannot write into {out}: {exc}", file=sys.stderr)
+        return 2
     s = result.summary
     sim = result.sim
     print(f"{args.scenario} on {design.name} ({sim.mode}): {sim.steps} steps of "
@@ -104,8 +205,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  peak rotor speed {max(s['peak_rotor_speed_rad_s']):.1f} rad/s "
           f"(limit {s['max_speed_rad_s']:g}), mixer saturated {100 * s['saturation_fraction']:.1f}"
           f" % of steps")
-    for path, _ in files:
-        print(f"  wrote {path}")
+    for name in names:
+        print(f"  wrote {out / name}")
     if sim.failure:
         print(f"studio simulate: FAILED: {sim.failure} (partial results written)", file=sys.stderr)
         return 1

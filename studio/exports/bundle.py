@@ -6,22 +6,26 @@ build that fails its validation raises :class:`ExportError`; exporters never tou
 disk. Formats are registered with :func:`register_format` (the built-in ones in
 :mod:`studio.exports.mixer`, :mod:`studio.exports.ardupilot` and
 :mod:`studio.exports.px4`; others from the modules named in :data:`PLUGIN_MODULES`).
+Before a format runs, :func:`unsupported_reason` (:mod:`studio.exports.capability`)
+says whether it can serve the design at all; :func:`export_files` refuses with that
+sentence, and ``all`` expands to the formats that can (:func:`plan_formats`).
 
-:func:`write_bundle` runs every requested exporter in memory first, then writes
-everything into a temporary folder next to the target and renames it to
-``<out_dir>/<design-name>-<short-hash>/`` with a ``manifest.json`` (design, studio
-version, design hash, UTC time, formats, files with sha256, validation reports). An
-existing folder is refused unless ``force`` (then replaced: old renamed aside, new
-renamed in, old deleted). On any error nothing is left behind.
+A bundle is per design hash: ``<out_dir>/<design-name>-<short-hash>/`` with a
+``manifest.json`` (design, studio version, design hash, UTC times, formats, files with
+sha256, validation reports). :func:`export_bundle` adds the requested formats to an
+existing bundle (its other formats' files are kept byte for byte, hard-linked into the
+new version), refuses formats the bundle already has unless ``force`` (then exactly
+those formats are re-created). Every change builds the complete new bundle in a hidden
+staging folder and swaps it in atomically (:func:`studio.files.swap_into_place`), so the
+target always names a complete bundle; leftovers of a killed export are cleaned up by
+the next export into the same folder (:func:`studio.files.clean_stale`).
 
 :func:`export_files` is what the studio app calls for downloads, so a downloaded
-file is byte-identical to the CLI's file of the same format (the manifest differs
-only by its timestamp).
+file is byte-identical to the CLI's file of the same format.
 """
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import json
 import os
@@ -31,18 +35,27 @@ import unicodedata
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path, PurePosixPath
 from types import MappingProxyType
 from typing import Any
 
-from studio import __version__
 from studio.design import Design, design_hash, short_hash
-from studio.design.io import design_to_dict
-from studio.files import make_staging_dir
-
-MANIFEST_NAME = "manifest.json"
-"""File name of the manifest inside every bundle."""
+from studio.exports.capability import Check, Refusal, builtin_refusal, refusal_sentence
+from studio.exports.manifest import (
+    MANIFEST_NAME,
+    build_manifest,
+    is_complete_bundle,
+    read_manifest,
+    sha256_hex,
+)
+from studio.files import (
+    check_output_dir,
+    clean_stale,
+    make_staging_dir,
+    remove_tree,
+    swap_into_place,
+    write_step,
+)
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "studio.exports.mixer",
@@ -54,6 +67,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
 PLUGIN_MODULES: tuple[str, ...] = (
     "studio.fmu.export",
     "studio.manipulator.urdf",
+    "studio.exports.sitl",
 )
 """Modules of other packages that call :func:`register_format` when imported.
 
@@ -146,21 +160,31 @@ FORMAT_DESCRIPTIONS: dict[str, str] = {}
 NOT_IN_ALL: set[str] = set()
 """Formats registered with ``in_all=False`` (not produced by ``--format all``)."""
 
+CAN_SERVE: dict[str, Check] = {}
+"""Capability checks given to :func:`register_format` (``can_serve=``); other formats use
+:data:`studio.exports.capability.BUILTIN_CHECKS`."""
+
 _loaded = False
 
 
 def register_format(
-    name: str, build: Builder, *, in_all: bool = True, description: str = ""
+    name: str, build: Builder, *, in_all: bool = True, description: str = "",
+    can_serve: Check | None = None,
 ) -> None:
     """Register exporter ``build`` under ``name`` (re-registering replaces it).
 
     ``in_all=False`` keeps it out of ``all`` (slow or special formats must be asked
-    for by name).
+    for by name). ``can_serve(design)`` returns why the format cannot serve a design
+    (None when it can); without it the built-in check of that name applies, if any.
     """
     if not re.fullmatch(r"[a-z][a-z0-9-]*", name) or name == "all":
         raise ValueError(f"format name {name!r}: lower-case letters, digits and '-', not 'all'")
     FORMATS[name] = build
     FORMAT_DESCRIPTIONS[name] = description
+    if can_serve is None:
+        CAN_SERVE.pop(name, None)
+    else:
+        CAN_SERVE[name] = can_serve
     if in_all:
         NOT_IN_ALL.discard(name)
     else:
@@ -216,12 +240,92 @@ def resolve_formats(requested: Sequence[str]) -> list[str]:
     return out
 
 
+def capability_refusal(design: Design, fmt: str) -> Refusal | None:
+    """Why format ``fmt`` cannot serve ``design`` (reason, check name, details), or None."""
+    load_formats()
+    check = CAN_SERVE.get(fmt)
+    if check is None:
+        return builtin_refusal(design, fmt)
+    reason = check(design)
+    return Refusal(reason) if reason else None
+
+
+def unsupported_reason(design: Design, fmt: str) -> str | None:
+    """Why format ``fmt`` cannot serve ``design`` (a clause for a sentence), or None if it can.
+
+    The one capability check of the exports (:mod:`studio.exports.capability`), used by
+    the CLI and the app's downloads before any exporter runs.
+    """
+    found = capability_refusal(design, fmt)
+    return None if found is None else found.reason
+
+
+def _refusal_error(design: Design, fmt: str, found: Refusal) -> ExportError:
+    return ExportError(refusal_sentence(design, fmt, found.reason, servable_formats(design)),
+                       check=found.check, refused=True,
+                       details={"format": fmt, "reason": found.reason, **found.details})
+
+
+def servable_formats(design: Design) -> list[str]:
+    """Every registered format that can serve ``design`` (sorted)."""
+    return [n for n in format_names() if unsupported_reason(design, n) is None]
+
+
+def refusal(design: Design, fmt: str) -> str | None:
+    """The full refusal sentence for ``fmt`` (with the formats that can serve), or None."""
+    reason = unsupported_reason(design, fmt)
+    return None if reason is None else refusal_sentence(design, fmt, reason,
+                                                        servable_formats(design))
+
+
+def plan_formats(design: Design, requested: Sequence[str]) -> tuple[list[str], dict[str, str]]:
+    """``(formats to export, {skipped format: reason})`` for a request.
+
+    ``all`` expands to every format of ``all`` that can serve the design (the others are
+    returned as skipped); a format named explicitly that cannot serve the design is
+    refused (:class:`ExportError`, ``refused``) with :func:`refusal`'s sentence, as is an
+    ``all`` that leaves nothing to export.
+    """
+    names = resolve_formats(requested)
+    explicit = _named(requested)
+    out: list[str] = []
+    skipped: dict[str, str] = {}
+    for name in names:
+        found = capability_refusal(design, name)
+        if found is None:
+            out.append(name)
+        elif name in explicit:
+            raise _refusal_error(design, name, found)
+        else:
+            skipped[name] = found.reason
+    if not out:
+        servable = servable_formats(design)
+        raise ExportError(
+            f"no requested format can serve design {design.name!r} ("
+            + "; ".join(f"{n}: {r}" for n, r in skipped.items())
+            + "). Formats that can serve this design: " + (", ".join(servable) or "none") + ".",
+            check="capability", refused=True)
+    return out, skipped
+
+
+def _named(requested: Sequence[str]) -> set[str]:
+    return {r.strip().lower() for item in requested for r in str(item).split(",")
+            if r.strip() and r.strip().lower() != "all"}
+
+
 def export_files(design: Design, fmt: str) -> ExportResult:
-    """Run one exporter in memory (what the app's downloads use; same bytes as the CLI)."""
+    """Run one exporter in memory (what the app's downloads use; same bytes as the CLI).
+
+    A format that cannot serve ``design`` is refused (:class:`ExportError`, ``refused``)
+    with the sentence of :func:`refusal`.
+    """
     names = resolve_formats([fmt])
     if len(names) != 1:
         raise ExportError(f"export_files takes one format name, got {fmt!r}", refused=True)
     name = names[0]
+    found = capability_refusal(design, name)
+    if found is not None:
+        raise _refusal_error(design, name, found)
     result = FORMATS[name](design)
     if not isinstance(result, ExportResult):
         raise TypeError(f"exporter {name!r} returned {type(result).__name__}, not ExportResult")
@@ -238,34 +342,6 @@ def slugify(text: str) -> str:
 def bundle_name(design: Design) -> str:
     """``<slug of design name>-<short hash>``: the bundle folder's name."""
     return f"{slugify(design.name)}-{short_hash(design)}"
-
-
-def _sha256(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
-
-
-def build_manifest(
-    design: Design, formats: Sequence[str], results: Mapping[str, ExportResult],
-    *, created_utc: datetime | None = None,
-) -> dict[str, Any]:
-    """The manifest dict of a bundle (JSON-able)."""
-    when = (created_utc or datetime.now(UTC)).astimezone(UTC)
-    files: dict[str, Any] = {}
-    for fmt in formats:
-        for path, content in sorted(results[fmt].files.items()):
-            files.setdefault(path, {"sha256": _sha256(content), "bytes": len(content),
-                                    "format": fmt})
-    return {
-        "manifest_version": 1,
-        "studio_version": __version__,
-        "design_name": design.name,
-        "design_hash": design_hash(design),
-        "created_utc": when.isoformat(timespec="seconds").replace("+00:00", "Z"),
-        "formats": list(formats),
-        "files": files,
-        "validation": {fmt: dict(results[fmt].report) for fmt in formats},
-        "design": design_to_dict(design),
-    }
 
 
 def build_bundle(
@@ -291,51 +367,145 @@ def build_bundle(
     return names, results
 
 
+@dataclass(frozen=True)
+class BundleOutcome:
+    """What :func:`export_bundle` did."""
+
+    folder: Path
+    """The bundle folder ``<out_dir>/<name>-<hash>``."""
+    written: tuple[str, ...]
+    """Formats whose files were (re-)created by this export."""
+    kept: tuple[str, ...]
+    """Formats of the existing bundle kept unchanged (files hard-linked, bytes identical)."""
+    skipped: Mapping[str, str]
+    """Formats of ``all`` that cannot serve the design → the reason."""
+    cleaned: tuple[str, ...]
+    """One line per leftover of an interrupted earlier export that was cleaned up."""
+    manifest: Mapping[str, Any]
+    """The manifest now in the bundle."""
+
+
+def _existing(target: Path, design: Design, force: bool) -> dict[str, Any] | None:
+    """The manifest of the bundle at ``target`` to extend (None: none, or replaced by force)."""
+    if not os.path.lexists(target):
+        return None
+    if target.is_symlink() or not target.is_dir():
+        raise ExportError(f"{target} exists and is not a bundle folder; move it away",
+                          refused=True)
+    manifest = read_manifest(target)
+    if manifest is None or manifest.get("design_hash") != design_hash(design):
+        if force:
+            return None
+        raise ExportError(f"{target} already exists and is not a bundle of this design (no "
+                          "readable manifest.json with its hash); use --force to replace it",
+                          refused=True)
+    return manifest
+
+
+def _check_kept(target: Path, manifest: Mapping[str, Any], keep: Sequence[str],
+                force: bool) -> None:
+    """Refuse to carry over kept files that were changed or removed since their export, and
+    (without ``force``) a bundle holding files its manifest does not list."""
+    listed = set(manifest["files"]) | {MANIFEST_NAME}
+    extra = sorted(str(p.relative_to(target).as_posix()) for p in target.rglob("*")
+                   if not p.is_dir() and p.relative_to(target).as_posix() not in listed)
+    if extra and not force:
+        shown = ", ".join(extra[:3]) + (f" and {len(extra) - 3} more" if len(extra) > 3 else "")
+        raise ExportError(f"{target} holds files its manifest does not list ({shown}); move "
+                          "them out of the bundle, or use --force to drop them", refused=True)
+    for rel, info in manifest["files"].items():
+        if info.get("format") not in keep:
+            continue
+        try:
+            data = (target / rel).read_bytes()
+        except OSError:
+            data = None
+        if data is None or sha256_hex(data) != info.get("sha256"):
+            fmt = info.get("format")
+            raise ExportError(
+                f"{target / rel} (format {fmt!r}) was changed or removed since it was exported; "
+                f"re-create it with --format {fmt} --force", refused=True)
+
+
+def _link_or_copy(src: Path, dest: Path) -> None:
+    try:
+        os.link(src, dest)
+    except OSError:
+        shutil.copy2(src, dest)
+
+
+def export_bundle(
+    design: Design, formats: Sequence[str], *, out_dir: Path = Path("exports"),
+    force: bool = False, progress: Callable[[str, int, int], None] | None = None,
+) -> BundleOutcome:
+    """Export ``formats`` of ``design`` into its bundle ``out_dir/<name>-<hash>/`` (module doc).
+
+    Raises :class:`ExportError` (nothing written) when a format is unknown or cannot serve
+    the design, a validation fails, or the bundle already has a requested format and
+    ``force`` is not set; :class:`OSError` (nothing written, previous bundle intact) when
+    the folder cannot be written.
+    """
+    out_dir = Path(out_dir)
+    target = out_dir / bundle_name(design)
+    names, skipped = plan_formats(design, formats)
+    check_output_dir(out_dir, [target.name])
+    cleaned = clean_stale(out_dir, target.name, complete=is_complete_bundle)
+    existing = _existing(target, design, force)
+    have = [f for f in names if existing is not None and f in existing["formats"]]
+    if have and not force:
+        raise ExportError(
+            f"{target} already has format{'s' if len(have) > 1 else ''} {', '.join(have)}; "
+            "use --force to re-create " + ("them" if len(have) > 1 else "it")
+            + " (the bundle's other formats are kept)", refused=True)
+    keep = [f for f in (existing or {}).get("formats", []) if f not in names]
+    if existing is not None:
+        _check_kept(target, existing, keep, force)
+    names, results = build_bundle(design, names, progress=progress)
+    for fmt in names:
+        for rel in results[fmt].files:
+            info = (existing or {}).get("files", {}).get(rel)
+            if info and info.get("format") in keep:
+                raise ExportError(f"format {fmt!r} writes {rel!r}, which belongs to format "
+                                  f"{info['format']!r} of the bundle", refused=True)
+    manifest = build_manifest(design, names, results, kept=existing)
+    payload = json.dumps(manifest, indent=2, sort_keys=False, allow_nan=False).encode() + b"\n"
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = make_staging_dir(out_dir, target.name, ".tmp")
+    write_step("staging folder")
+    try:
+        for rel, info in (existing or {}).get("files", {}).items():
+            if info.get("format") in keep:
+                dest = stage.joinpath(*PurePosixPath(rel).parts)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                _link_or_copy(target.joinpath(*PurePosixPath(rel).parts), dest)
+                write_step(f"keep {rel}")
+        for name in names:
+            for rel, content in results[name].files.items():
+                dest = stage.joinpath(*PurePosixPath(rel).parts)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                dest.write_bytes(content)
+                write_step(f"write {rel}")
+        (stage / MANIFEST_NAME).write_bytes(payload)
+        write_step("write manifest")
+        try:
+            old = swap_into_place(stage, target)
+        except FileExistsError:
+            raise ExportError(f"{target} appeared while exporting and is not a folder",
+                              refused=True) from None
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    remove_tree(old)
+    return BundleOutcome(folder=target, written=tuple(names), kept=tuple(keep),
+                         skipped=MappingProxyType(dict(skipped)), cleaned=tuple(cleaned),
+                         manifest=MappingProxyType(manifest))
+
+
 def write_bundle(
     design: Design, formats: Sequence[str], *, out_dir: Path = Path("exports"),
     force: bool = False, progress: Callable[[str, int, int], None] | None = None,
 ) -> Path:
-    """Export ``formats`` of ``design`` into ``out_dir/<name>-<hash>/`` atomically.
-
-    ``progress(step, done, total)`` is called before each format and once before
-    writing. Returns the bundle folder. Raises :class:`ExportError` (nothing written)
-    when a format is unknown, a validation fails, or the folder exists without force.
-    """
-    out_dir = Path(out_dir)
-    target = out_dir / bundle_name(design)
-    if target.exists() and not force:
-        raise ExportError(f"{target} already exists; use --force to replace it", refused=True)
-    names, results = build_bundle(design, formats, progress=progress)
-    manifest = build_manifest(design, names, results)
-    payload = json.dumps(manifest, indent=2, sort_keys=False, allow_nan=False).encode() + b"\n"
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = make_staging_dir(out_dir, target.name, ".tmp")
-    aside: Path | None = None
-    try:
-        for name in names:
-            for rel, content in results[name].files.items():
-                dest = tmp.joinpath(*PurePosixPath(rel).parts)
-                dest.parent.mkdir(parents=True, exist_ok=True)
-                dest.write_bytes(content)
-        (tmp / MANIFEST_NAME).write_bytes(payload)
-        if target.exists():
-            if not force:  # appeared while we were exporting
-                raise ExportError(f"{target} already exists; use --force to replace it",
-                                  refused=True)
-            aside = make_staging_dir(out_dir, target.name, ".old")
-            os.replace(target, aside / "old")
-        try:
-            os.replace(tmp, target)
-        except BaseException:
-            if aside is not None:
-                os.replace(aside / "old", target)  # put the old bundle back
-            raise
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if aside is not None:
-            shutil.rmtree(aside, ignore_errors=True)
-        raise
-    if aside is not None:
-        shutil.rmtree(aside, ignore_errors=True)
-    return target
+    """:func:`export_bundle`, returning only the bundle folder."""
+    return export_bundle(design, formats, out_dir=out_dir, force=force,
+                         progress=progress).folder

@@ -178,13 +178,35 @@ def planar_ratio(physical: Mat) -> float:
         return float(np.min(np.where(planar > 0, thr / planar, np.inf)))
 
 
+def upward_thrust_problem(alloc: Allocation) -> str | None:
+    """Why ``alloc`` has no throttle channel for firmware factors, or None when it has one.
+
+    Firmware factors are fractions of full throttle: the largest ω² of A⁺'s pure upward
+    force (the throttle column) must be positive. It is not when A cannot produce F_z on
+    its own (e.g. classes K1, K2, Q1–Q4 at the fully-actuated solution's α and β) or when
+    an upward force would need negative squared speeds only.
+    """
+    thr = _snap(command_columns(alloc))[:, 3]
+    if thr.size and float(np.max(thr)) > 0:
+        return None
+    if "Fz" in alloc.missing_axes:
+        return (f"its rotors cannot produce an upward force on their own (rank of A = "
+                f"{alloc.rank} < 6; axes it cannot produce independently: "
+                f"{', '.join(alloc.missing_axes)}), and firmware mixers are fractions of full "
+                "upward thrust")
+    return ("the minimum-norm allocation of an upward force asks no rotor for positive thrust "
+            "(the throttle column of A⁺ is ≤ 0), and firmware mixers are fractions of full "
+            "upward thrust")
+
+
 def _normalise(physical: Mat, omega_max_sq: float) -> tuple[Mat, dict[str, float]]:
     factors = np.zeros_like(physical)
     scales: dict[str, float] = {}
     thr = physical[:, 3]
     top = float(np.max(thr))
     if top <= 0:
-        raise ValueError("the design cannot produce upward thrust (throttle column of A⁺ ≤ 0)")
+        raise ValueError("the design cannot produce upward thrust (throttle column of A⁺ ≤ 0); "
+                         "studio.exports.capability refuses such designs before export")
     newton_per_unit = omega_max_sq / top
     rho = planar_ratio(physical)
     scales["planar_ratio"] = rho

@@ -1,6 +1,9 @@
 """Scenario outputs as text: the CSV time series, the JSON summary and the HTML plots.
 
-Nothing here touches the disk (the CLI writes the files atomically). The plots are
+Nothing here touches the disk (the CLI writes the files atomically). The CSV comes in
+blocks of rows (:func:`csv_chunks`) so a long run is written without ever holding the
+whole text; the plots show at most :data:`PLOT_MAX_POINTS` samples per curve (every k-th
+sample of a longer run, the last one always included; the page says so). The plots are
 the seed's Fig 6.12 (position and attitude against the reference), Fig 6.13 (rotor
 speeds with the limits 0 and ω_max) and Fig 6.14 (the rotor wrench), plus the CoG
 estimate when the MRAC estimator ran — one self-contained interactive plotly page.
@@ -11,6 +14,7 @@ from __future__ import annotations
 import html
 import io
 import json
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -33,13 +37,42 @@ def csv_table(sim: SimResult) -> np.ndarray:
                             sim.wrench])
 
 
+CSV_BLOCK_ROWS = 4_000
+"""Rows formatted at a time by :func:`csv_chunks`."""
+PLOT_MAX_POINTS = 20_000
+"""Most samples per curve in the HTML plots."""
+
+
+def csv_chunks(sim: SimResult, *, block_rows: int = CSV_BLOCK_ROWS) -> Iterator[bytes]:
+    """The CSV as UTF-8 blocks: the header line, then one row per sample."""
+    yield (",".join(csv_columns(sim.rotor_speeds.shape[1])) + "\n").encode()
+    s = sim.states
+    for j in range(0, sim.t.shape[0], block_rows):
+        sl = slice(j, j + block_rows)
+        table = np.column_stack([sim.t[sl], s[sl, 0:3], sim.euler[sl], s[sl, 3:6],
+                                 s[sl, 10:13], s[sl, 13:], sim.wrench[sl]])
+        buf = io.StringIO()
+        np.savetxt(buf, table, delimiter=",", fmt="%.10g")
+        yield buf.getvalue().encode()
+
+
 def csv_text(sim: SimResult) -> str:
     """The CSV (header line, then one row per sample)."""
-    buf = io.StringIO()
-    table = csv_table(sim)
-    buf.write(",".join(csv_columns(sim.rotor_speeds.shape[1])) + "\n")
-    np.savetxt(buf, table, delimiter=",", fmt="%.10g")
-    return buf.getvalue()
+    return b"".join(csv_chunks(sim)).decode()
+
+
+def csv_bytes_estimate(rows: int, rotor_count: int) -> int:
+    """An upper estimate of the CSV size (bytes) of ``rows`` samples."""
+    return (rows + 1) * len(csv_columns(rotor_count)) * 18
+
+
+def plot_indices(samples: int, *, limit: int = PLOT_MAX_POINTS) -> np.ndarray:
+    """Sample indices the plots show: all, or every k-th and the last when over ``limit``."""
+    if samples <= limit:
+        return np.arange(samples)
+    step = -(-samples // (limit - 1))
+    idx = np.arange(0, samples, step)
+    return idx if idx[-1] == samples - 1 else np.append(idx, samples - 1)
 
 
 def summary_json(result: ScenarioResult) -> str:
@@ -52,29 +85,32 @@ def _figures(result: ScenarioResult) -> list[Any]:
     from plotly.subplots import make_subplots
 
     sim = result.sim
-    t = sim.t
-    ref = sim.reference
+    idx = plot_indices(sim.t.shape[0])
+    t = sim.t[idx]
+    states, euler, wrench = sim.states[idx], sim.euler[idx], sim.wrench[idx]
+    ref_position, ref_euler = sim.reference.position[idx], sim.reference.euler[idx]
+    speeds = sim.rotor_speeds[idx]
     figs = []
     pose = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08,
                          subplot_titles=("Position (m)", "Attitude (rad)"))
     colours = ("#1f77b4", "#d62728", "#2ca02c")
     for k, name in enumerate("xyz"):
-        pose.add_trace(go.Scatter(x=t, y=sim.states[:, k], name=name,
+        pose.add_trace(go.Scatter(x=t, y=states[:, k], name=name,
                                   line={"color": colours[k]}), row=1, col=1)
-        pose.add_trace(go.Scatter(x=t, y=ref.position[:, k], name=f"{name} ref",
+        pose.add_trace(go.Scatter(x=t, y=ref_position[:, k], name=f"{name} ref",
                                   line={"color": colours[k], "dash": "dash"}), row=1, col=1)
     for k, name in enumerate(("roll", "pitch", "yaw")):
-        pose.add_trace(go.Scatter(x=t, y=sim.euler[:, k], name=name,
+        pose.add_trace(go.Scatter(x=t, y=euler[:, k], name=name,
                                   line={"color": colours[k]}), row=2, col=1)
-        pose.add_trace(go.Scatter(x=t, y=ref.euler[:, k], name=f"{name} ref",
+        pose.add_trace(go.Scatter(x=t, y=ref_euler[:, k], name=f"{name} ref",
                                   line={"color": colours[k], "dash": "dot"}), row=2, col=1)
     pose.update_layout(title="Pose and reference (seed Fig 6.12)", height=650)
     pose.update_xaxes(title_text="t (s)", row=2, col=1)
     figs.append(pose)
 
     rot = go.Figure()
-    for i in range(sim.rotor_speeds.shape[1]):
-        rot.add_trace(go.Scatter(x=t, y=sim.rotor_speeds[:, i], name=f"ω{i + 1}"))
+    for i in range(speeds.shape[1]):
+        rot.add_trace(go.Scatter(x=t, y=speeds[:, i], name=f"ω{i + 1}"))
     for level, label in ((0.0, "0"), (sim.max_speed_rad_s, "ω_max")):
         rot.add_hline(y=level, line={"color": "black", "dash": "dash"},
                       annotation_text=label, annotation_position="top left")
@@ -86,9 +122,9 @@ def _figures(result: ScenarioResult) -> list[Any]:
                        subplot_titles=("Rotor force, body frame (N)",
                                        "Rotor torque, body frame (N·m)"))
     for k, name in enumerate(("Fx", "Fy", "Fz")):
-        wr.add_trace(go.Scatter(x=t, y=sim.wrench[:, k], name=name), row=1, col=1)
+        wr.add_trace(go.Scatter(x=t, y=wrench[:, k], name=name), row=1, col=1)
     for k, name in enumerate(("Mx", "My", "Mz")):
-        wr.add_trace(go.Scatter(x=t, y=sim.wrench[:, 3 + k], name=name), row=2, col=1)
+        wr.add_trace(go.Scatter(x=t, y=wrench[:, 3 + k], name=name), row=2, col=1)
     wr.update_layout(title="Control effort: rotor wrench A·(ω∘ω) (seed Fig 6.14)", height=600)
     wr.update_xaxes(title_text="t (s)", row=2, col=1)
     figs.append(wr)
@@ -97,7 +133,7 @@ def _figures(result: ScenarioResult) -> list[Any]:
         truth = result.summary["true_cog_offset_m"]
         cog = go.Figure()
         for k, name in enumerate("xyz"):
-            cog.add_trace(go.Scatter(x=t, y=sim.cog_estimate[:, k], name=f"P̂_C,{name}",
+            cog.add_trace(go.Scatter(x=t, y=sim.cog_estimate[idx, k], name=f"P̂_C,{name}",
                                      line={"color": colours[k]}))
             cog.add_hline(y=truth[k], line={"color": colours[k], "dash": "dash"})
         cog.update_layout(title="CoG offset estimate vs truth (seed Fig 7.7)",
@@ -122,6 +158,14 @@ def _summary_rows(summary: dict[str, Any]) -> str:
     return "\n".join(rows)
 
 
+def _decimation_note(samples: int) -> str:
+    shown = plot_indices(samples).shape[0]
+    if shown == samples:
+        return ""
+    return (f"<p>The plots show {shown:,} of the {samples:,} recorded samples (evenly spaced, "
+            "the last one included); the CSV has every sample.</p>")
+
+
 def plots_html(result: ScenarioResult) -> str:
     """One self-contained HTML page (plotly.js inlined) with the scenario's plots."""
     figs = _figures(result)
@@ -137,6 +181,7 @@ def plots_html(result: ScenarioResult) -> str:
         f"</head><body><h1>{html.escape(title)}: {verdict}</h1>"
         f"<p>{html.escape(result.criterion)}</p>"
         + (f"<p><b>{html.escape(result.sim.failure)}</b></p>" if result.sim.failure else "")
+        + _decimation_note(result.sim.t.shape[0])
         + "".join(parts)
         + f"<h2>Summary</h2><table>{_summary_rows(result.summary)}</table></body></html>\n"
     )

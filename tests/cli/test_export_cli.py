@@ -50,12 +50,15 @@ def test_existing_folder_needs_force(tmp_path: Path, capsys) -> None:
     args = ("export", "hexa-x", "--format", "mixer", "--out", str(tmp_path))
     assert _run(capsys, *args)[0] == 0
     code, _, err = _run(capsys, *args)
-    assert code == 2 and "already exists; use --force" in err and "nothing was written" in err
+    # message changed with the per-hash bundle (issue 13): it names the format it already has
+    assert code == 2 and "already has format mixer; use --force" in err
+    assert "nothing was written" in err
     assert _run(capsys, *args, "--force")[0] == 0
 
 
 def test_design_from_a_toml_file(tmp_path: Path, capsys) -> None:
-    design = with_changes(load("prototype"), None, name="My Hex #1")
+    # "#" is no longer allowed in design names (issue 10)
+    design = with_changes(load("prototype"), None, name="My Hex 1")
     path = tmp_path / "mine.toml"
     path.write_text(dumps(design))
     code, out, _ = _run(capsys, "export", str(path), "--format", "px4", "--out", str(tmp_path))

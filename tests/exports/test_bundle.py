@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from studio import __version__
+from studio import __version__, files
 from studio.design import design_hash, load, short_hash
 from studio.design.io import design_to_dict
 from studio.exports import bundle
@@ -24,6 +24,7 @@ from studio.exports.bundle import (
     slugify,
     write_bundle,
 )
+from studio.exports.manifest import bundles_in
 
 
 @pytest.fixture
@@ -69,19 +70,36 @@ def test_downloads_are_byte_identical_to_the_written_files(tmp_path: Path) -> No
             assert (folder / rel).read_bytes() == data
 
 
-def test_existing_folder_is_refused_without_force_and_replaced_with_it(tmp_path: Path) -> None:
+def test_a_new_format_is_added_to_the_bundle_and_force_recreates_only_the_named(
+        tmp_path: Path) -> None:
+    # Behaviour changed (issue 13): a bundle is per design hash; formats are added to it.
     design = load("hexa-x")
     folder = write_bundle(design, ["mixer"], out_dir=tmp_path)
-    (folder / "stale.txt").write_text("from an older export")
-    with pytest.raises(ExportError, match="already exists") as info:
-        write_bundle(design, ["px4"], out_dir=tmp_path)
-    assert info.value.refused
-    assert (folder / "stale.txt").exists() and not (folder / "px4").exists()
-    again = write_bundle(design, ["px4"], out_dir=tmp_path, force=True)
-    assert again == folder
-    assert not (folder / "stale.txt").exists() and not (folder / "mixer").exists()
+    mixer_csv = folder / "mixer" / "mixer.csv"
+    before = mixer_csv.read_bytes(), mixer_csv.stat().st_ino
+    first = json.loads((folder / "manifest.json").read_text())
+    assert write_bundle(design, ["px4"], out_dir=tmp_path) == folder
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["formats"] == ["mixer", "px4"]
+    assert (mixer_csv.read_bytes(), mixer_csv.stat().st_ino) == before  # untouched, same file
+    assert manifest["created_utc"] == first["created_utc"]
+    assert set(first) <= set(manifest)  # keys are only ever added
+    assert manifest["validation"]["mixer"] == first["validation"]["mixer"]
     assert (folder / "px4" / "airframe.params").is_file()
+    with pytest.raises(ExportError, match=r"already has format mixer; use --force") as info:
+        write_bundle(design, ["mixer"], out_dir=tmp_path)
+    assert info.value.refused
+    (folder / "stale.txt").write_text("from an older export")
+    with pytest.raises(ExportError, match=r"does not list \(stale.txt\)"):
+        write_bundle(design, ["apm"], out_dir=tmp_path)
+    params = (folder / "px4" / "airframe.params").stat().st_ino
+    again = write_bundle(design, ["mixer"], out_dir=tmp_path, force=True)
+    assert again == folder and not (folder / "stale.txt").exists()
+    assert (folder / "px4" / "airframe.params").stat().st_ino == params  # px4 kept as it was
+    assert mixer_csv.stat().st_ino != before[1] and mixer_csv.read_bytes() == before[0]
+    assert json.loads((folder / "manifest.json").read_text())["formats"] == ["px4", "mixer"]
     assert _leftovers(tmp_path) == [folder.name]
+    assert bundle.is_complete_bundle(folder, verify_hashes=True)
 
 
 def test_a_failing_exporter_leaves_nothing_behind(tmp_path: Path, scratch_registry) -> None:
@@ -173,22 +191,41 @@ def test_progress_is_reported_per_format(tmp_path: Path) -> None:
     assert steps == [("mixer", 0, 2), ("px4", 1, 2), ("write", 2, 2)]
 
 
-def test_a_failed_swap_restores_the_old_bundle(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-                                               ) -> None:
+def test_a_failed_fallback_swap_restores_the_old_bundle(tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    # Updated: the swap is renameat2(RENAME_EXCHANGE); this exercises its rename-aside fallback.
     design = load("hexa-x")
     folder = write_bundle(design, ["mixer"], out_dir=tmp_path)
-    real_replace = bundle.os.replace
+    real_rename = files.os.rename
     calls = {"n": 0}
 
     def flaky(src, dst):
         calls["n"] += 1
         if calls["n"] == 2:  # 1: old bundle aside, 2: new bundle in
             raise OSError("rename failed (simulated)")
-        return real_replace(src, dst)
+        return real_rename(src, dst)
 
-    monkeypatch.setattr(bundle.os, "replace", flaky)
+    monkeypatch.setattr(files, "_renameat2", lambda *_a: False)
+    monkeypatch.setattr(files.os, "rename", flaky)
     with pytest.raises(OSError, match="rename failed"):
-        write_bundle(design, ["px4"], out_dir=tmp_path, force=True)
+        write_bundle(design, ["px4", "mixer"], out_dir=tmp_path, force=True)
     monkeypatch.undo()
     assert _leftovers(tmp_path) == [folder.name]
     assert (folder / "mixer" / "mixer.csv").is_file() and not (folder / "px4").exists()
+
+
+def test_the_fallback_swap_replaces_the_bundle(tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    design = load("hexa-x")
+    folder = write_bundle(design, ["mixer"], out_dir=tmp_path)
+    monkeypatch.setattr(files, "_renameat2", lambda *_a: False)
+    write_bundle(design, ["px4"], out_dir=tmp_path)
+    assert json.loads((folder / "manifest.json").read_text())["formats"] == ["mixer", "px4"]
+    assert _leftovers(tmp_path) == [folder.name]
+
+
+def test_staging_leftovers_never_count_as_bundles(tmp_path: Path) -> None:
+    folder = write_bundle(load("hexa-x"), ["mixer"], out_dir=tmp_path)
+    leftover = files.make_staging_dir(tmp_path, folder.name, ".tmp")
+    (leftover / "manifest.json").write_text((folder / "manifest.json").read_text())
+    assert bundles_in(tmp_path) == [folder]

@@ -1,0 +1,117 @@
+"""Which export formats can serve a design — the one capability check of the exports.
+
+:func:`unsupported_reason` answers, before any exporter runs, why a format cannot serve
+a design (None when it can). The CLI (``studio export``) and the app's downloads use it
+through :func:`studio.exports.bundle.export_files` / :func:`studio.exports.bundle.plan_formats`,
+so both show the same sentence (:func:`refusal_sentence`).
+
+The checks per format:
+
+* ``mixer``, ``apm``, ``apm-matrix``, ``apm-standard``, ``apm-6dof``, ``px4`` — firmware
+  factors are fractions of full upward thrust, so A⁺'s throttle column needs a positive
+  entry (:func:`studio.exports.factors.upward_thrust_problem`; classes K1, K2, Q1–Q4 at the
+  fully-actuated solution fail it);
+* ``apm-6dof`` — also rank A = 6;
+* ``apm-standard`` — also an ArduPilot standard frame that matches (β = 0, X layout);
+* ``fmu`` — the FMU starts at the hover speeds, so the design must hover within
+  0 ≤ ω ≤ ω_max;
+* ``urdf`` — any design.
+
+A format registered with ``can_serve=`` (:func:`studio.exports.bundle.register_format`)
+uses that check instead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from studio.design import Design
+
+Check = Callable[[Design], str | None]
+"""A capability check: design → the reason the format cannot serve it, or None."""
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """Why a format cannot serve a design."""
+
+    reason: str
+    """A clause for the refusal sentence ("it is not fully actuated (…)")."""
+    check: str = "capability"
+    """Name of the failed check (``ExportError.check``)."""
+    details: Mapping[str, Any] = field(default_factory=dict)
+    """JSON-able measured values behind it (``ExportError.details``)."""
+
+FIRMWARE_FORMATS: tuple[str, ...] = ("mixer", "apm", "apm-matrix", "apm-standard", "apm-6dof",
+                                     "px4")
+"""Formats built from :func:`studio.exports.factors.mixer_factors` (need a throttle channel)."""
+
+
+def _thrust(design: Design) -> str | None:
+    from studio.allocation import allocation
+    from studio.exports.factors import upward_thrust_problem
+
+    return upward_thrust_problem(allocation(design))
+
+
+def _six_dof(design: Design) -> Refusal | None:
+    from studio.allocation import allocation
+
+    alloc = allocation(design)
+    if alloc.fully_actuated:
+        return None
+    return Refusal(f"it is not fully actuated (rank of A = {alloc.rank} < 6, missing axes "
+                   f"{', '.join(alloc.missing_axes)}), so it has no 6DoF frame",
+                   check="fully_actuated",
+                   details={"rank": alloc.rank, "missing_axes": list(alloc.missing_axes)})
+
+
+def _standard(design: Design) -> str | None:
+    from studio.exports.ardupilot import standard_map
+
+    if standard_map(design) is None:
+        return ("it matches no ArduPilot standard frame (needs β = 0 and the rotor angles and "
+                "propeller directions of a QUAD/HEXA/OCTA/DECA X frame)")
+    return None
+
+
+def _hover(design: Design) -> str | None:
+    from studio.dynamics import hover_speeds
+
+    try:
+        hover_speeds(design)
+    except ValueError:
+        return (f"the FMU starts at the hover speeds, and the design cannot hover within "
+                f"0 <= ω <= {design.rotor.max_speed_rad_s:g} rad/s")
+    return None
+
+
+BUILTIN_CHECKS: dict[str, tuple[Callable[[Design], str | Refusal | None], ...]] = {
+    "mixer": (_thrust,),
+    "apm": (_thrust,),
+    "apm-matrix": (_thrust,),
+    "apm-standard": (_thrust, _standard),
+    "apm-6dof": (_thrust, _six_dof),
+    "px4": (_thrust,),
+    "fmu": (_hover,),
+    "urdf": (),
+}
+"""Checks of the built-in formats, run in order (the first reason found is reported)."""
+
+
+def builtin_refusal(design: Design, fmt: str) -> Refusal | None:
+    """Why a built-in format cannot serve ``design`` (None: it can, or unknown format)."""
+    for check in BUILTIN_CHECKS.get(fmt, ()):
+        found = check(design)
+        if found:
+            return found if isinstance(found, Refusal) else Refusal(found)
+    return None
+
+
+def refusal_sentence(design: Design, fmt: str, reason: str, servable: list[str]) -> str:
+    """The one sentence the CLI and the app show for an unservable format."""
+    can = ", ".join(servable) if servable else "none"
+    return (f"format {fmt!r} cannot serve design {design.name!r}: {reason}. "
+            f"Formats that can serve this design: {can}.")
