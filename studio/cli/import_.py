@@ -1,0 +1,83 @@
+"""``studio import FILE [--out design.toml] [--base DESIGN] [--json] [--force]``.
+
+Reads (never runs) an ArduPilot 6DoF scripting frame, an ArduPilot scripting-matrix
+frame, an ArduPilot standard-frame ``.parm`` or a PX4 ``CA_ROTOR*`` parameter file,
+writes the design it describes (geometry and spins from the file, everything else from
+``--base``, default the ``prototype`` preset) atomically, and prints what the file could
+not say (``--json``: one JSON document instead). Exit codes: 0 written, 2 refused file,
+bad base design, or output that cannot be written (nothing is written then).
+The module is ``import_`` because ``import`` is a Python keyword; the command is ``import``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from studio.design import DesignError, load, save
+
+
+def register(sub: Any) -> None:
+    """Add the ``import`` sub-command."""
+    parser = sub.add_parser(
+        "import", help="recover a design from an ArduPilot or PX4 frame file",
+        description="Read an ArduPilot 6DoF or matrix frame script (.lua, never run), an "
+                    "ArduPilot standard-frame .parm or a PX4 CA_ROTOR* .params file and write "
+                    "the design it describes; the report says what the file could not say.")
+    parser.add_argument("file", metavar="FILE", help="the frame file to import")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="design file to write (default: <FILE stem>.toml here)")
+    parser.add_argument("--base", default="prototype", metavar="DESIGN",
+                        help="preset or design file supplying what the frame file cannot say "
+                             "(rotor model, body, control, manipulator; default: prototype)")
+    parser.add_argument("--json", action="store_true", help="print the report as one JSON "
+                                                            "document")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out file")
+    parser.set_defaults(func=run)
+
+
+def _refused(what: str, exc: DesignError) -> int:
+    print(f"studio: {what} was refused:", file=sys.stderr)
+    for problem in exc.problems:
+        print(f"  - {problem}", file=sys.stderr)
+    print("studio: nothing was written", file=sys.stderr)
+    return 2
+
+
+def run(args: argparse.Namespace) -> int:
+    """Import, write, report."""
+    from studio.imports import import_file
+    from studio.imports.source import quote
+
+    shown = quote(args.file)
+    try:
+        base = load(args.base)
+    except DesignError as exc:
+        return _refused(f"the base design {quote(args.base)!r}", exc)
+    out: Path = args.out if args.out is not None else Path(Path(args.file).stem + ".toml")
+    if out.exists() and not args.force:
+        print(f"studio: {quote(out)} already exists; use --force to replace it", file=sys.stderr)
+        return 2
+    if out.exists() and Path(args.file).exists() and out.resolve() == Path(args.file).resolve():
+        print(f"studio: --out {quote(out)} is the file being imported", file=sys.stderr)
+        return 2
+    try:
+        result = import_file(args.file, base=base)
+    except DesignError as exc:
+        return _refused(f"importing {shown!r}", exc)
+    try:
+        written = save(result.design, out)
+    except OSError as exc:
+        print(f"studio: cannot write {quote(out)}: {quote(exc, 200)}", file=sys.stderr)
+        return 2
+    if args.json:
+        doc = result.to_json()
+        doc["written"] = str(written)
+        print(json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False))
+    else:
+        print(result.to_text())
+        print(f"wrote {written} (design '{result.design.name}')")
+    return 0

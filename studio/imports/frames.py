@@ -1,0 +1,237 @@
+"""Parameter-file imports: ArduPilot standard frames and PX4 control allocation.
+
+* ArduPilot ``FRAME_CLASS``/``FRAME_TYPE``: the layout of ArduPilot's built-in X frames
+  (:mod:`studio.exports.apm_frames`: motor angles and propeller directions) — level rotors,
+  so the design is the studio's S1 with β = 0 (J when the spins do not alternate); the
+  file says nothing about span, tilt or rotor model.
+* PX4 ``CA_ROTORn_PX/PY/PZ`` (m, FRD, relative to the centre of gravity),
+  ``CA_ROTORn_AX/AY/AZ`` (thrust axis, FRD) and ``CA_ROTORn_KM`` (> 0 for a CCW
+  propeller): positions (→ order, span and CoG offset), axes and spins.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from studio.design import Design, DesignError, Problem
+from studio.exports.apm_frames import BUILTIN_FRAMES, find_frame
+from studio.exports.ardupilot import standard_map
+from studio.geometry import rotor_geometry
+from studio.imports.lua_frames import rest_from_base, rotor_count_problem
+from studio.imports.params import ParamFile
+from studio.imports.recover import ROUND_M, airframe_from_axes, assign_slots, build_design
+from studio.imports.result import ImportResult
+from studio.imports.source import capped, quote
+
+PX4_DEFAULTS = {"PZ": 0.0, "AX": 0.0, "AY": 0.0, "AZ": -1.0, "KM": 0.05}
+"""PX4's defaults of the per-rotor parameters the import uses (PX and PY are required)."""
+
+POSITION_TOL_M = 1e-4
+"""A PX4 file is reproduced when every rotor is within this of its studio position (m)."""
+
+AXIS_TOL = 1e-4
+"""… and every thrust axis within this (unit-vector components)."""
+
+
+def import_params(pf: ParamFile, *, base: Design, name: str, source: str) -> ImportResult:
+    """Import a parameter file: ArduPilot standard frame or PX4 CA_ROTOR*."""
+    ardupilot = pf.has("FRAME_CLASS")
+    px4 = any(k.startswith("CA_ROTOR") for k in pf.params)
+    if ardupilot and px4:
+        raise DesignError([Problem("(file)", source, "sets both ArduPilot FRAME_CLASS and PX4 "
+                                   "CA_ROTOR* parameters; import one firmware's file")])
+    if ardupilot:
+        return import_standard(pf, base=base, name=name, source=source)
+    if px4:
+        return import_px4(pf, base=base, name=name, source=source)
+    shown = f"{len(pf.params)} parameter(s), {len(pf.unknown_lines)} other line(s)"
+    raise DesignError([Problem("(file)", shown, "no FRAME_CLASS (ArduPilot) or CA_ROTOR_COUNT "
+                               "(PX4) parameter and no Motors_6DoF / MotorsMatrix calls: "
+                               "expected an ArduPilot .lua or .parm or a PX4 .params file")])
+
+
+def _unknown_note(pf: ParamFile) -> list[str]:
+    if not pf.unknown_lines:
+        return []
+    first = "; ".join(f"line {k}: {t}" for k, t in pf.unknown_lines[:3])
+    return [f"{len(pf.unknown_lines)} line(s) that are not parameters were ignored "
+            f"({quote(first, 160)})"]
+
+
+def import_standard(pf: ParamFile, *, base: Design, name: str, source: str) -> ImportResult:
+    """ArduPilot FRAME_CLASS / FRAME_TYPE → a level studio design."""
+    problems: list[Problem] = []
+    labels = ", ".join(f"{f.label} (FRAME_CLASS {f.frame_class}, FRAME_TYPE {f.frame_type})"
+                       for f in BUILTIN_FRAMES)
+    fc = pf.number("FRAME_CLASS", problems, integer=True, allowed=labels)
+    notes = _unknown_note(pf)
+    ft = pf.number("FRAME_TYPE", problems, integer=True, default=1.0, allowed=labels)
+    if not pf.has("FRAME_TYPE"):
+        notes.append("FRAME_TYPE is not set: ArduPilot's default 1 (X) assumed")
+    if problems:
+        raise capped(problems)
+    assert fc is not None and ft is not None
+    if int(fc) in (15, 16):
+        kind = "6DoF" if int(fc) == 16 else "matrix"
+        raise DesignError([Problem("FRAME_CLASS", int(fc), f"a standard frame; FRAME_CLASS "
+                                   f"{int(fc)} is a scripting {kind} frame whose motors are "
+                                   "set up by its Lua script: import that .lua file instead")])
+    frame = find_frame(int(fc), int(ft))
+    if frame is None:
+        raise DesignError([Problem("FRAME_CLASS, FRAME_TYPE", f"{int(fc)}, {int(ft)}",
+                                   "one of the X frames the studio's layout can hold: "
+                                   + labels)])
+    n = frame.count
+    angles = -np.radians([m[0] for m in frame.motors])  # FLU azimuth
+    order, mismatch = assign_slots(angles)
+    spins = np.zeros(n, dtype=int)
+    for motor, rotor in enumerate(order):
+        spins[rotor] = -frame.motors[motor][1]
+    af, kind = airframe_from_axes(np.tile([0.0, 0.0, 1.0], (n, 1)), spins,
+                                  span_m=base.airframe.cross_span_m, base=base.airframe)
+    desc = (f"Imported from {source} (ArduPilot standard frame {frame.label}) by studio "
+            "import")
+    design = build_design(base, af, name=name, description=desc)
+    mapping = standard_map(design)
+    same = mapping is not None and mapping.frame.label == frame.label and all(
+        mapping.ardupilot_motor[rotor] == motor + 1 for motor, rotor in enumerate(order))
+    wiring = []
+    for i in range(1, 17):
+        p = pf.params.get(f"SERVO{i}_FUNCTION")
+        v = p.value if p is not None else None
+        if v is not None and (33 <= v <= 40 or 82 <= v <= 85):
+            motor = int(v) - 32 if v <= 40 else int(v) - 73
+            if motor <= n:
+                wiring.append(f"output {i} → motor {motor} → rotor {order[motor - 1] + 1}")
+    if wiring:
+        notes.append("SERVOn_FUNCTION wiring: " + "; ".join(wiring))
+    return ImportResult(
+        design=design, format="apm-standard", source=source, base_name=base.name,
+        motor_to_rotor=tuple(r + 1 for r in order),
+        recovered=(f"frame {frame.label}: rotor count n = {n}",
+                   "motor order from the frame table's motor angles",
+                   f"propeller spins from the frame table ({kind})"),
+        cannot_say=("tilt: a standard frame is level (β = 0)",
+                    f"cross-span: not in the file; the base design's L = "
+                    f"{base.airframe.cross_span_m:g} m",
+                    rest_from_base(base)),
+        notes=tuple(notes), reproduced=same, max_deviation=float(mismatch),
+        details={"frame": frame.label, "frame_class": frame.frame_class,
+                 "frame_type": frame.frame_type})
+
+
+def import_px4(pf: ParamFile, *, base: Design, name: str, source: str) -> ImportResult:
+    """PX4 CA_ROTOR* → positions, axes and spins."""
+    problems: list[Problem] = []
+    count = pf.number("CA_ROTOR_COUNT", problems, integer=True,
+                      allowed="the number of rotors (an even integer from 4 to 12)")
+    airframe_type = pf.number("CA_AIRFRAME", problems, integer=True, default=0.0,
+                              allowed="0 (multirotor)")
+    if problems:
+        raise capped(problems)
+    assert count is not None
+    n = int(count)
+    bad = rotor_count_problem(n, "CA_ROTOR_COUNT")
+    if bad is not None:
+        raise DesignError([bad])
+    if airframe_type != 0:
+        raise DesignError([Problem("CA_AIRFRAME", int(airframe_type or 0),
+                                   "0 (multirotor); the studio designs multirotors only")])
+    notes = _unknown_note(pf)
+    defaulted: set[str] = set()
+    rows = []
+    for k in range(n):
+        row = {}
+        for key in ("PX", "PY", "PZ", "AX", "AY", "AZ", "KM"):
+            pname = f"CA_ROTOR{k}_{key}"
+            default = PX4_DEFAULTS.get(key)
+            if default is not None and not pf.has(pname):
+                defaulted.add(key)
+            row[key] = pf.number(pname, problems, default=default,
+                                 allowed="a finite number (m for P*, unit axis for A*)")
+        rows.append(row)
+    if problems:
+        raise capped(problems)
+    extra = sorted({k for k in pf.params if k.startswith("CA_ROTOR") and k[8:9].isdigit()
+                    and int("".join(c for c in k[8:10] if c.isdigit())) >= n})
+    if extra:
+        notes.append(f"{len(extra)} CA_ROTOR parameter(s) of rotors beyond CA_ROTOR_COUNT = {n} "
+                     f"ignored ({quote(', '.join(extra[:4]))})")
+    if defaulted:
+        notes.append("not set, PX4's defaults used: " + ", ".join(
+            f"CA_ROTORn_{key} = {PX4_DEFAULTS[key]:g}" for key in sorted(defaulted)))
+    frd = np.diag([1.0, -1.0, -1.0])
+    pos = np.array([[r["PX"], r["PY"], r["PZ"]] for r in rows], dtype=float) @ frd
+    axes = np.array([[r["AX"], r["AY"], r["AZ"]] for r in rows], dtype=float) @ frd
+    km = np.array([r["KM"] for r in rows], dtype=float)
+    lengths = np.linalg.norm(axes, axis=1)
+    for k in np.flatnonzero(lengths < 1e-6):
+        problems.append(Problem(f"CA_ROTOR{k}_AX/AY/AZ", quote(list(axes[k] @ frd)),
+                                "a thrust direction (a non-zero vector)"))
+    centre = pos.mean(axis=0)
+    rel = pos - centre
+    radius = np.hypot(rel[:, 0], rel[:, 1])
+    for k in np.flatnonzero(radius < 1e-3):
+        problems.append(Problem(f"CA_ROTOR{k}_PX/PY", quote(list(pos[k, :2] * [1, -1])),
+                                "a rotor away from the centre (the studio places rotors on a "
+                                "circle around it)"))
+    if problems:
+        raise capped(problems)
+    axes = axes / lengths[:, None]
+    order, mismatch = assign_slots(np.arctan2(rel[:, 1], rel[:, 0]))
+    spins = np.where(km > 0, -1, 1)
+    undecided = np.flatnonzero(km == 0)
+    span = 2 * float(np.mean(radius))
+    o_axes = np.empty_like(axes)
+    o_spins = np.empty(n, dtype=int)
+    o_rel = np.empty_like(rel)
+    for motor, rotor in enumerate(order):
+        o_axes[rotor], o_spins[rotor], o_rel[rotor] = axes[motor], spins[motor], rel[motor]
+    if undecided.size:
+        pattern = np.asarray(rotor_geometry(base).spin) if base.airframe.rotor_count == n \
+            else np.where(np.arange(n) % 2 == 0, base.airframe.spin_q1, -base.airframe.spin_q1)
+        for motor in undecided:
+            o_spins[order[motor]] = int(pattern[order[motor]])
+        notes.append(f"CA_ROTORn_KM = 0 for rotor(s) {', '.join(map(str, undecided))}: spin "
+                     "unknown, the alternating pattern of the base design was used")
+    af, kind = airframe_from_axes(o_axes, o_spins, span_m=span, base=base.airframe)
+    cog = tuple(round(float(-c), ROUND_M) + 0.0 for c in centre)
+    desc = f"Imported from {source} (PX4 control allocation) by studio import"
+    design = build_design(base, af, name=name, description=desc, cog_offset_m=cog)
+    geo = rotor_geometry(design)
+    pos_dev = float(np.max(np.linalg.norm(np.asarray(geo.positions_m) - o_rel, axis=1)))
+    axis_dev = float(np.max(np.abs(np.asarray(geo.axes) - o_axes)))
+    spins_ok = bool(np.all(np.asarray(geo.spin) == o_spins))
+    reproduced = pos_dev <= POSITION_TOL_M and axis_dev <= AXIS_TOL and spins_ok
+    if pos_dev > POSITION_TOL_M:
+        notes.append(f"the rotors are not evenly spaced on one circle in the studio's layout: "
+                     f"the largest distance from a studio position is {pos_dev:.3g} m "
+                     f"(angle mismatch up to {np.degrees(mismatch):.3g}°)")
+    b = base.rotor.thrust_coeff
+    ct_rows = [pf.params[f"CA_ROTOR{k}_CT"].value for k in range(n)
+               if f"CA_ROTOR{k}_CT" in pf.params]
+    ct_file = [v for v in ct_rows if v is not None]
+    ct_base = b * base.rotor.max_speed_rad_s ** 2
+    rotor_note = (f"the file's |KM| = {np.mean(np.abs(km)):.5g} m (base d/b = "
+                  f"{base.drag_to_thrust_m:.5g} m)")
+    if ct_file:
+        rotor_note += f", CT = {np.mean(ct_file):.5g} N (base b·ω_max² = {ct_base:.5g} N)"
+    recovered = [f"rotor count n = {n}",
+                 "motor order from the rotor positions (rotor 1 front-right, clockwise)",
+                 f"cross-span L = {af.cross_span_m:g} m (twice the mean rotor radius)",
+                 f"thrust axis of every rotor: {kind}",
+                 "propeller spins from the signs of CA_ROTORn_KM (> 0 = CCW)"]
+    if any(abs(c) > 0 for c in cog):
+        recovered.append(f"CoG offset {list(cog)} m (FLU): PX4 positions are relative to the "
+                         "centre of gravity, the studio's rotors are centred on the body origin")
+    cannot = [rest_from_base(base) + f"; {rotor_note}, kept the base rotor model"]
+    if float(np.ptp(rel[:, 2])) > POSITION_TOL_M:
+        notes.append(f"the rotors are not in one plane (heights differ by "
+                     f"{np.ptp(rel[:, 2]):.3g} m); the studio's rotors are")
+    return ImportResult(
+        design=design, format="px4", source=source, base_name=base.name,
+        motor_to_rotor=tuple(r + 1 for r in order), recovered=tuple(recovered),
+        cannot_say=tuple(cannot), notes=tuple(notes), reproduced=reproduced,
+        max_deviation=max(pos_dev, axis_dev),
+        details={"position_deviation_m": pos_dev, "axis_deviation": axis_dev,
+                 "spins_match": spins_ok, "cog_offset_m": list(cog)})
