@@ -1,0 +1,129 @@
+"""``studio figures [DESIGN] [--out DIR] [--format svg|png|html] [--only KEY] [--force]``.
+
+Reproduces every figure of the seed the studio can compute (the registry of
+:mod:`studio.figures.registry`) from the studio's own numbers, one file per figure plus
+``index.html`` with captions, equation numbers and errata notes. The folder is built in a
+staging folder beside DIR and renamed into place (an existing DIR is replaced only with
+``--force``). Exit codes: 0 written, 2 bad input, refused or no browser for static images.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+from pathlib import Path
+from typing import Any
+
+from studio.design import load
+
+
+def register(sub: Any) -> None:
+    """Add the ``figures`` sub-command."""
+    from studio.figures.render import FORMATS
+
+    parser = sub.add_parser(
+        "figures", help="reproduce the seed's figures (HTML, SVG or PNG) with an index",
+        description="Draw every figure of the seed the studio can compute — the four solutions "
+                    "of §3, the Chapter 4 constraint spaces for n = 4–12, the efficiency curves "
+                    "and isoclines, the §6.3 simulation and Fig 6.28 — from the studio's own "
+                    "computation, with index.html listing captions, equations and notes. "
+                    "Static formats need Chrome/Chromium (on PATH or BROWSER_PATH).")
+    parser.add_argument("design", metavar="DESIGN", nargs="?", default="prototype",
+                        help="preset name or design TOML file (default: prototype)")
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="output folder (default: figures-<design name>)")
+    parser.add_argument("--format", choices=FORMATS, default="html",
+                        help="html (interactive, default), svg or png")
+    parser.add_argument("--only", metavar="KEY", action="append", default=None,
+                        help="only figures whose key matches this shell pattern or whose seed "
+                             "number equals it (e.g. 'fig-4.*' or 6.28); repeatable")
+    parser.add_argument("--force", action="store_true", help="replace an existing DIR")
+    parser.add_argument("--duration", metavar="S", type=float, default=None,
+                        help="simulated time of the §6.3 run in seconds (default: scenario's)")
+    parser.set_defaults(func=run)
+
+
+def _slug(text: str) -> str:
+    keep = "".join(c if c.isalnum() or c in "-_." else "-" for c in text.strip())
+    return keep.strip("-") or "design"
+
+
+def write_folder(target: Path, files: dict[str, bytes], *, force: bool) -> Path:
+    """Write ``files`` into ``target`` atomically (staging folder beside it, then rename)."""
+    from studio.files import make_staging_dir
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = make_staging_dir(target.parent, target.name, ".tmp")
+    aside: Path | None = None
+    try:
+        for name, data in files.items():
+            (tmp / name).write_bytes(data)
+        if target.exists():
+            if not force:
+                raise FileExistsError(f"{target} already exists; use --force to replace it")
+            aside = make_staging_dir(target.parent, target.name, ".old")
+            os.replace(target, aside / "old")
+        try:
+            os.replace(tmp, target)
+        except BaseException:
+            if aside is not None:
+                os.replace(aside / "old", target)
+            raise
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if aside is not None:
+            shutil.rmtree(aside, ignore_errors=True)
+        raise
+    if aside is not None:
+        shutil.rmtree(aside, ignore_errors=True)
+    return target
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command; returns the exit code."""
+    from tqdm import tqdm
+
+    from studio.figures.collect import render_figures, select
+    from studio.figures.render import FigureError
+
+    design = load(args.design)
+    out = Path(args.out) if args.out else Path(f"figures-{_slug(design.name)}")
+    if out.exists() and not out.is_dir():
+        print(f"studio figures: --out {out}: exists and is not a folder", file=sys.stderr)
+        return 2
+    if out.exists() and not args.force:
+        print(f"studio figures: {out} already exists; use --force to replace it",
+              file=sys.stderr)
+        return 2
+    if args.duration is not None and not (args.duration > 0 and args.duration < 1e4):
+        print(f"studio figures: --duration {args.duration!r}: must be seconds > 0",
+              file=sys.stderr)
+        return 2
+    try:
+        chosen = select(args.only)
+    except ValueError as exc:
+        print(f"studio figures: {exc}", file=sys.stderr)
+        return 2
+    bar = tqdm(total=len(chosen), desc=f"figures {design.name}", unit="fig", file=sys.stderr,
+               leave=False, disable=None)
+    try:
+        result = render_figures(design, args.format, only=args.only,
+                                simulation_duration_s=args.duration,
+                                progress=lambda info: bar.update(1))
+    except FigureError as exc:
+        print(f"studio figures: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        bar.close()
+    try:
+        write_folder(out, result.files, force=args.force)
+    except FileExistsError as exc:
+        print(f"studio figures: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {len(result.drawn)} figures ({args.format}) for {design.name} to {out}/ "
+          f"(index.html lists them)")
+    for info, why in result.skipped:
+        print(f"  skipped {info.key}: {why}", file=sys.stderr)
+    return 0
