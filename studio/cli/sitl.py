@@ -1,0 +1,84 @@
+"""``studio sitl DESIGN [--port 9002] [--host 127.0.0.1]``: JSON physics backend for SITL.
+
+Listens on UDP for ArduPilot SITL's servo packets and answers each with the state of the
+studio's own plant (:mod:`studio.sitl.bridge`). Start SITL with ``--model JSON:<host>``.
+Exit codes: 0 after Ctrl-C or ``--max-frames``, 1 when the port cannot be bound, 2 for a
+bad design.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from typing import Any
+
+from studio.design import load
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid port {text!r}: an integer 1-65535") from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"invalid port {value}: an integer 1-65535")
+    return value
+
+
+def _frames(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid --max-frames {text!r}: a positive "
+                                         "integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"invalid --max-frames {value}: a positive integer")
+    return value
+
+
+def register(sub: Any) -> None:
+    """Add the ``sitl`` sub-command."""
+    parser = sub.add_parser(
+        "sitl", help="physics backend for ArduPilot SITL's JSON interface (--model JSON)",
+        description="Fly the studio's own plant from ArduPilot SITL: answer its servo packets "
+                    "(UDP, lockstep) with the JSON state. Start SITL with --model JSON:HOST.")
+    parser.add_argument("design", metavar="DESIGN", help="preset name or design TOML file")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1, loopback)")
+    parser.add_argument("--port", type=_port, default=9002,
+                        help="UDP port SITL sends servo packets to (default 9002)")
+    parser.add_argument("--max-frames", type=_frames, default=None,
+                        help="stop after this many frames (default: run until Ctrl-C)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until Ctrl-C (or --max-frames); print the counters."""
+    design = load(args.design)
+    from studio.allocation import allocation
+    from studio.sitl.bridge import PhysicsBridge, open_socket, serve
+
+    logging.basicConfig(level=logging.WARNING, format="%(message)s", stream=sys.stderr)
+    bridge = PhysicsBridge(design)
+    try:
+        sock = open_socket(args.host, args.port)
+    except OSError as exc:
+        print(f"studio: cannot listen on udp {args.host}:{args.port}: {exc}", file=sys.stderr)
+        return 1
+    n = design.airframe.rotor_count
+    print(f"studio sitl: '{design.name}' ({n} rotors on servo outputs 1-{n}) listening on "
+          f"udp {args.host}:{args.port}")
+    kind = "6dof" if allocation(design).fully_actuated else "matrix"
+    print(f"start SITL with: arducopter --model JSON:{args.host} --defaults "
+          f"<bundle>/apm/{kind}/frame_{kind}.parm  (scripts/frame_{kind}.lua in its run "
+          f"directory; export both with: studio export {args.design} --format apm,sitl)")
+    try:
+        with sock:
+            serve(bridge, sock, max_frames=args.max_frames)
+    except KeyboardInterrupt:
+        pass
+    s = bridge.stats
+    print(f"studio sitl: {s.frames} frames, {s.duplicates} repeated, {s.resets} resets, "
+          f"{s.ignored_total} datagrams ignored {dict(s.ignored) or ''}".rstrip())
+    return 0

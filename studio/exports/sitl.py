@@ -1,0 +1,194 @@
+"""Format ``sitl``: a frame model for ArduPilot SITL's built-in multicopter, validated.
+
+Files: ``sitl/<name>-sitl.json`` (the frame model of :mod:`studio.sitl.frame_model`,
+``<name>`` = the design's slug as in the bundle folder) and ``sitl/SITL.md`` (the exact
+commands to fly the design with ``--model <frame>:<name>-sitl.json`` and with
+``--model JSON`` against ``studio sitl``, and what SITL's model cannot represent).
+
+Validation (report ``sitl``), all through :mod:`studio.sitl.sitl_model` (SITL's model
+re-implemented from its documented behaviour) on the *parsed file*:
+
+* ``full_thrust``: SITL's thrust at command 1 equals b·ω_max² for every motor;
+* ``hover``: the hover commands (through the firmware's PWM chain and back through SITL's
+  ``pwm_to_command``) give a body force that cancels the weight and zero torque about the CoG;
+* ``allocation``: every motor's wrench per newton (FRD → FLU) times b equals its column of the
+  studio's A about the CoG, yaw sign included (motor k = studio rotor k = servo output k);
+* the dropped products of inertia and the yaw-torque mismatch away from hover are reported.
+"""
+
+from __future__ import annotations
+
+import shlex
+from typing import Any
+
+import numpy as np
+
+from studio.allocation import allocation
+from studio.conventions import GRAVITY_M_S2, wrench_flu_to_frd
+from studio.design import Design
+from studio.exports.bundle import ExportError, ExportResult, register_format, slugify
+from studio.exports.firmware_params import FIRMWARE_CHAIN
+from studio.exports.text import provenance
+from studio.geometry import rotor_geometry
+from studio.sitl.frame_model import (
+    LIMITATIONS,
+    FrameModelError,
+    frame_json,
+    frame_model,
+    model_argument,
+)
+from studio.sitl.sitl_model import (
+    body_wrench_frd,
+    load_sitl_json,
+    motor_thrusts,
+    pwm_to_command,
+    sitl_motors,
+    unit_wrenches_frd,
+)
+
+TOLERANCE = 1e-6
+"""Relative tolerance of every check (the file holds float64 text)."""
+
+
+def json_name(design: Design) -> str:
+    """``<slug>-sitl.json``."""
+    return f"{slugify(design.name)}-sitl.json"
+
+
+def check_frame_file(design: Design, text: str) -> dict[str, Any]:
+    """Validate the frame file ``text`` against ``design`` (see the module docstring)."""
+    model = frame_model(design)
+    n = design.airframe.rotor_count
+    params = load_sitl_json(text)
+    if params.get("num_motors") != float(n):
+        raise ExportError(f"SITL frame file: num_motors = {params.get('num_motors')!r}, "
+                          f"expected {n}", check="sitl_frame")
+    motors = sitl_motors(params, n)
+    t_max = design.rotor.thrust_coeff * design.rotor.max_speed_rad_s ** 2
+    full = motor_thrusts(motors, np.ones(n))
+    full_err = float(np.max(np.abs(full - t_max)) / t_max)
+
+    pwm = np.array([FIRMWARE_CHAIN.pwm(c) for c in model.hover_commands])
+    commands = np.array([pwm_to_command(params, p) for p in pwm])
+    wrench = body_wrench_frd(motors, commands)
+    weight = model.body.mass_kg * GRAVITY_M_S2
+    span = float(np.max(np.linalg.norm(motors.positions, axis=1)))
+    force_err = float(np.linalg.norm(wrench[:3] + np.array([0.0, 0.0, weight])) / weight)
+    torque_err = float(np.linalg.norm(wrench[3:]) / (weight * span))
+
+    a = np.asarray(allocation(design).matrix)
+    cog = model.body.cog_m
+    a_cog = a.copy()
+    a_cog[3:] = a[3:] - np.cross(cog, a[:3].T).T
+    per_newton_flu = wrench_flu_to_frd(unit_wrenches_frd(motors, commands).T).T
+    sitl_flu = per_newton_flu * design.rotor.thrust_coeff
+    alloc_err = float(np.max(np.abs(sitl_flu - a_cog)) / np.max(np.abs(a_cog)))
+    spins = [-int(q) for q in rotor_geometry(design).spin]
+    yaw_ok = all(np.sign(motors.yaw[k]) == spins[k] for k in range(n))
+
+    report: dict[str, Any] = {
+        "frame": model.frame,
+        "model_argument": model_argument(design, json_name(design)),
+        "motor_count": n,
+        "motor_order": "SITL motor k = studio rotor k = servo output k (SERVOk_FUNCTION Motor k)",
+        "mass_kg": model.body.mass_kg,
+        "arm_mass_kg": model.body.arm_mass_kg,
+        "full_thrust": {"expected_N": t_max, "relative_error": full_err},
+        "hover": {
+            "commands": [float(c) for c in commands],
+            "pwm_us": [float(p) for p in pwm],
+            "force_relative_error": force_err,
+            "torque_relative_error": torque_err,
+            "weight_N": weight,
+        },
+        "allocation": {"relative_error": alloc_err, "yaw_signs_match_spins": yaw_ok},
+        "dropped_products_of_inertia_frd_kg_m2": [float(v) for v in model.inertia_products_frd],
+        "yaw_torque_ratio_at_full_command": [float(1.0 / c) for c in model.hover_commands],
+        "limitations": list(LIMITATIONS),
+        "tolerance": TOLERANCE,
+    }
+    failed = [name for name, err in (("full_thrust", full_err), ("hover_force", force_err),
+                                     ("hover_torque", torque_err), ("allocation", alloc_err))
+              if not err <= TOLERANCE]
+    if not yaw_ok:
+        failed.append("yaw_signs")
+    report["passed"] = not failed
+    if failed:
+        raise ExportError(f"SITL frame model failed {', '.join(failed)} (tolerance {TOLERANCE:g})",
+                          check="sitl_frame", details=report)
+    return report
+
+
+def sitl_md(design: Design) -> bytes:
+    """``SITL.md``: how to fly the design in ArduPilot's simulator, both ways."""
+    model = frame_model(design)
+    name = json_name(design)
+    six = allocation(design).fully_actuated
+    kind = "6dof" if six else "matrix"
+    lua, parm = f"frame_{kind}.lua", f"frame_{kind}.parm"
+    hover = ", ".join(f"{c:.4f}" for c in model.hover_commands)
+    lines = [
+        f"# Fly {provenance(design)} in ArduPilot SITL\n",
+        f"The {'6DoF' if six else 'scripting matrix'} frame of the `apm` export "
+        f"(`apm/{kind}/{lua}` + `apm/{kind}/{parm}`) flies in both set-ups below; export it "
+        "with `--format apm,sitl`. Run from a folder of your own (the *run directory*): SITL "
+        "strips a leading `/` from the model path, so the JSON path is relative to it, and "
+        "SITL loads scripts from `./scripts/`.\n",
+        f"## 1. SITL's built-in multicopter with this frame model (`{name}`)\n",
+        "```bash",
+        "mkdir -p run/scripts && cd run",
+        f"cp <bundle>/sitl/{name} . && cp <bundle>/apm/{kind}/{lua} scripts/",
+        f"<ardupilot>/build/sitl/bin/arducopter --model {model.frame}:{name} "
+        f"--defaults <bundle>/apm/{kind}/{parm}",
+        "# or, from the ArduPilot tree:",
+        f"# Tools/autotest/sim_vehicle.py -v ArduCopter --model {model.frame}:{name} "
+        f"--add-param-file=<bundle>/apm/{kind}/{parm}",
+        "```\n",
+        f"`{model.frame}` is SITL's {design.airframe.rotor_count}-motor frame: a frame with "
+        "another motor count only warns `Warning model expected N motors and got M` and "
+        "simulates M motors. Motor k of the file is studio rotor k on servo output k. The "
+        f"hover commands are {hover} (thrust fractions of b·ω_max²).\n",
+        "What SITL's model cannot represent of the studio's plant:\n",
+        *[f"- {item}" for item in LIMITATIONS],
+        "",
+        "## 2. The studio's own plant through SITL's JSON interface\n",
+        "```bash",
+        f"studio sitl {shlex.quote(design.name)}   # or its .toml file; listens on "
+        "127.0.0.1:9002 (--host/--port)",
+        "mkdir -p run/scripts && cd run && cp <bundle>/apm/" + f"{kind}/{lua} scripts/",
+        f"<ardupilot>/build/sitl/bin/arducopter --model JSON:127.0.0.1 "
+        f"--defaults <bundle>/apm/{kind}/{parm}",
+        "```\n",
+        "`studio sitl` steps the studio's exact plant (b, d, inertia, motor lag, gyroscopic "
+        "terms, the arm's reaction) by each servo packet's frame time and answers with the "
+        "JSON state; PWM p becomes thrust fraction clamp((a − MOT_SPIN_MIN)/(MOT_SPIN_MAX − "
+        "MOT_SPIN_MIN), 0, 1), a = (p − MOT_PWM_MIN)/(MOT_PWM_MAX − MOT_PWM_MIN), with the "
+        f"values the `.parm` writes ({FIRMWARE_CHAIN.pwm_min:g}, {FIRMWARE_CHAIN.pwm_max:g}, "
+        f"{FIRMWARE_CHAIN.spin_min:g}, {FIRMWARE_CHAIN.spin_max:g}).",
+    ]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def export_sitl(design: Design) -> ExportResult:
+    """Format ``sitl``: the frame model and SITL.md (refused if SITL cannot represent it)."""
+    try:
+        text = frame_json(design)
+    except FrameModelError as exc:
+        raise ExportError(f"SITL frame model refused: {exc}", check="sitl_frame",
+                          refused=True) from None
+    report = check_frame_file(design, text.decode())
+    return ExportResult(files={f"sitl/{json_name(design)}": text, "sitl/SITL.md": sitl_md(design)},
+                        report={"sitl": report})
+
+
+def sitl_unsupported(design: Design) -> str | None:
+    """Why SITL's frame model cannot represent ``design`` (None when it can)."""
+    try:
+        frame_model(design)
+    except FrameModelError as exc:
+        return str(exc)
+    return None
+
+
+register_format("sitl", export_sitl, can_serve=sitl_unsupported,
+                description="ArduPilot SITL frame model (<name>-sitl.json) for --model hexa:...")
