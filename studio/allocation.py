@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.arrays import readonly
 from studio.design import Design
@@ -65,15 +65,46 @@ class Allocation:
         return int(self.matrix.shape[1])
 
 
+def allocation_matrices(axes: ArrayLike, positions_m: ArrayLike, spin: ArrayLike, *,
+                        thrust_coeff: ArrayLike, drag_coeff: ArrayLike) -> Mat:
+    """(..., 6, n) A for one design or a batch: ``A_i = [b·z_i ; q_i·d·z_i + p_i × (b·z_i)]``
+    from thrust axes ``(..., n, 3)``, positions ``(..., n, 3)`` (m), spins ``(..., n)`` and
+    b, d (scalars or ``(...)``). The only place the columns of A are written down."""
+    z = np.asarray(axes, dtype=float)
+    p = np.asarray(positions_m, dtype=float)
+    q = np.asarray(spin, dtype=float)
+    b = np.asarray(thrust_coeff, dtype=float)[..., None, None]
+    d = np.asarray(drag_coeff, dtype=float)[..., None, None]
+    forces = b * z
+    torques = d * q[..., None] * z + np.cross(p, forces)
+    return np.swapaxes(np.concatenate([forces, torques], axis=-1), -1, -2).copy()
+
+
+def pinv_from_svd(u: Mat, s: Mat, vt: Mat, *, rcond: float = RANK_TOL) -> Mat:
+    """(..., n, 6) A⁺ from ``np.linalg.svd(A)`` of a (..., 6, n) batch, exactly as
+    :func:`numpy.linalg.pinv` forms it (singular values ≤ rcond·σ_max dropped)."""
+    k = s.shape[-1]
+    cutoff = rcond * s.max(axis=-1, keepdims=True)
+    with np.errstate(divide="ignore"):
+        inv = np.where(s > cutoff, 1.0 / s, 0.0)
+    return np.swapaxes(vt[..., :k, :], -1, -2) @ (inv[..., None] * np.swapaxes(
+        u[..., :, :k], -1, -2))
+
+
 def allocation_from_geometry(
     geometry: RotorGeometry, *, thrust_coeff: float, drag_coeff: float
 ) -> Allocation:
     """Build :class:`Allocation` from rotor geometry and the coefficients b (``thrust_coeff``,
     N·s²/rad²) and d (``drag_coeff``, N·m·s²/rad²)."""
-    z = np.asarray(geometry.axes)
-    forces = thrust_coeff * z
-    torques = drag_coeff * geometry.spin[:, None] * z + np.cross(geometry.positions_m, forces)
-    a = np.concatenate([forces, torques], axis=1).T.copy()
+    return allocation_from_matrix(
+        allocation_matrices(geometry.axes, geometry.positions_m, geometry.spin,
+                            thrust_coeff=thrust_coeff, drag_coeff=drag_coeff))
+
+
+def allocation_from_matrix(matrix: ArrayLike) -> Allocation:
+    """:class:`Allocation` (A⁺, singular values, rank, missing axes) of a (6, n) A built by
+    :func:`allocation_matrices` (e.g. one row of a batch)."""
+    a = np.array(matrix, dtype=float)
     u, s, _ = np.linalg.svd(a)
     tol = RANK_TOL * (s[0] if s.size else 0.0)
     rank = int(np.sum(s > tol))

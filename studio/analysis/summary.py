@@ -75,6 +75,32 @@ def _num(x: float | None) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def condition_number(al: Allocation) -> float:
+    """Condition number of A as the map from squared rotor speeds onto the 6-D wrench space:
+    σ_max/σ_min over the six singular values of that map (those of A·Aᵀ, square-rooted), so
+    it is **infinite whenever rank A < 6** (some wrench direction has zero gain). For a
+    full-rank A it equals :attr:`Allocation.condition_number`."""
+    return al.condition_number if al.fully_actuated else math.inf
+
+
+def condition_number_note(al: Allocation) -> str:
+    """The condition number in words: what it is, or why it is infinite."""
+    if al.fully_actuated:
+        return "σ_max/σ_min of A (finite: rank A = 6)"
+    return (f"infinite: rank A = {al.rank} < 6, so the smallest of A's six wrench-space singular "
+            f"values is 0; its {al.rank} non-zero singular values span "
+            f"{al.condition_number:.3g} (condition_number_of_range)")
+
+
+def condition_number_text(al: Allocation) -> str:
+    """The condition number as shown to a reader: ``12.3``, or ``∞ (rank 4 < 6; the non-zero
+    singular values span 64.3)``."""
+    if al.fully_actuated:
+        return f"{al.condition_number:.3g}"
+    return (f"∞ (rank {al.rank} < 6; the non-zero singular values span "
+            f"{al.condition_number:.3g})")
+
+
 def _rows(a: np.ndarray) -> list[Any]:
     return np.asarray(a, dtype=float).tolist()
 
@@ -123,7 +149,9 @@ def analysis_to_json(result: Analysis) -> dict[str, Any]:
             "units": "N per rad²/s² (force rows), N·m per rad²/s² (torque rows); FLU body frame",
             "rank": al.rank,
             "fully_actuated": al.fully_actuated,
-            "condition_number": _num(al.condition_number),
+            "condition_number": _num(condition_number(al)),
+            "condition_number_note": condition_number_note(al),
+            "condition_number_of_range": _num(al.condition_number),
             "missing_axes": list(al.missing_axes),
             "pinv": _rows(al.pinv),
         },
@@ -155,5 +183,8 @@ def analysis_to_json(result: Analysis) -> dict[str, Any]:
         },
         "wrench_set": result.wrench_set.to_json(),
     }
+    from studio.analysis.metrics import design_metrics
+
+    doc["metrics"] = design_metrics(d).as_json()
     doc.update(_extras(d))
     return doc

@@ -15,7 +15,8 @@ from collections.abc import Sequence
 from studio import __version__
 from studio.design import DesignError
 
-COMMANDS: tuple[str, ...] = ("presets", "report", "serve", "export", "simulate")
+COMMANDS: tuple[str, ...] = ("presets", "report", "serve", "export", "simulate",
+                              "figures", "sitl", "optimize", "import_")
 """Sub-command modules under :mod:`studio.cli`, in ``--help`` order."""
 
 

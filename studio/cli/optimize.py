@@ -1,0 +1,110 @@
+"""``studio optimize SPEC.toml [--out DIR] [--workers N] [--dask ADDRESS] [--seed S]``.
+
+Searches the design space of SPEC.toml (:mod:`studio.optimize.spec`) and writes the
+Pareto set into DIR (default ``optimize-<base-name>``) atomically: ``pareto.csv``,
+``designs/*.toml``, ``report.html``, ``manifest.json``. Exit codes: 0 a Pareto set was
+found and written, 1 no design meets the requirements (the hardest requirement is
+named; nothing is written), 2 bad input (the SPEC's problems, one per line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: must be a number of processes >= 1")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"{value}: must be from 0 to 4294967295")
+    return value
+
+
+def register(sub: Any) -> None:
+    """Add the ``optimize`` sub-command."""
+    parser = sub.add_parser(
+        "optimize", help="search for the Pareto-best airframes of a SPEC.toml",
+        description="Search the symmetric family (exhaustive grid, refined) and, with "
+                    "per_rotor = true, per-rotor orientations (NSGA-II) for the designs that "
+                    "meet SPEC's requirements best; write the Pareto set.")
+    parser.add_argument("spec", metavar="SPEC.toml", help="the optimisation request")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default: optimize-<base design name>)")
+    parser.add_argument("--workers", type=_workers, default=None,
+                        help="local processes (default: every core for big sweeps)")
+    parser.add_argument("--dask", metavar="ADDRESS", default=None,
+                        help="run the sweep on an existing Dask cluster (scheduler address)")
+    parser.add_argument("--seed", type=_seed, default=0,
+                        help="random seed of the per-rotor search (default 0)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the command; returns the exit code."""
+    from studio.cli.progress import Progress
+    from studio.design import DesignError
+    from studio.optimize.output import write_output
+    from studio.optimize.result import optimise
+    from studio.optimize.spec import load_spec
+
+    try:
+        spec = load_spec(args.spec)
+    except DesignError as exc:
+        print(f"studio optimize: {args.spec} was refused:", file=sys.stderr)
+        for problem in exc.problems:
+            print(f"  - {problem}", file=sys.stderr)
+        return 2
+    bars: dict[str, Progress] = {}
+
+    def progress(stage: str, done: int, total: int) -> None:
+        bar = bars.get(stage)
+        if bar is None:
+            for old in bars.values():
+                old.close()
+            bar = bars[stage] = Progress(total, desc=f"optimize {stage}", unit="design")
+        bar.update_to(done)
+
+    try:
+        result = optimise(spec, seed=args.seed, workers=args.workers,
+                          dask_address=args.dask, progress=progress)
+    except OSError as exc:  # e.g. the Dask scheduler cannot be reached
+        print(f"studio optimize: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        for bar in bars.values():
+            bar.close()
+    if not result.pareto:
+        print(f"studio optimize: no design meets the requirements ({result.evaluated:,} "
+              f"evaluated). Hardest requirement: {result.hardest}", file=sys.stderr)
+        return 1
+    out = args.out or Path(f"optimize-{spec.base.name}")
+    try:
+        folder = write_output(result, Path(os.path.abspath(out)))
+    except OSError as exc:
+        print(f"studio optimize: cannot write {str(out)[:80]!r}: {exc}", file=sys.stderr)
+        return 2
+    print(f"{len(result.pareto)} Pareto designs of {result.evaluated:,} evaluated "
+          f"({result.feasible:,} feasible) in {result.seconds:.1f} s → {folder}")
+    names = [m for m, _ in spec.objectives]
+    for p in result.pareto[:10]:
+        vals = ", ".join(f"{m} = {p.metrics[m]:.4g}" for m in names)
+        print(f"  {p.label} ({p.family}, n = {p.params['rotor_count']}): {vals}")
+    if len(result.pareto) > 10:
+        print(f"  … {len(result.pareto) - 10} more in pareto.csv")
+    return 0
