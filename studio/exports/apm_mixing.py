@@ -25,7 +25,8 @@ firmware does with the factors a ``Motors_6DoF:add_motor`` script registers:
    construction: ArduPilot's thrust curve MOT_THST_EXPO only maps it to PWM).
    A non-reversible motor cannot push backwards, so its thrust fraction is
    clamped to [0, 1]; a reversible one keeps its sign. (MOT_SPIN_MIN/MAX map the
-   fraction onto the ESC range; they do not change the thrust fraction.)
+   fraction onto the ESC range; they do not change the thrust fraction:
+   :func:`thrust_to_actuator` and :func:`actuator_to_pwm` model that chain.)
 
 The studio then reads a thrust fraction ``u_i`` as ``ω_i² = u_i·ω_max²``.
 """
@@ -199,3 +200,25 @@ def output_armed_stabilizing(
 def squared_speeds(output: MixOutput, max_speed_rad_s: float) -> Vec:
     """(n,) ω² (rad²/s²) of a mixer output: thrust fraction × ω_max² (sign kept if reversed)."""
     return np.asarray(output.thrust_fraction) * float(max_speed_rad_s) ** 2
+
+
+def thrust_to_actuator(thrust: Vec, *, spin_min: float, spin_max: float,
+                       expo: float = 0.0) -> Vec:
+    """ArduPilot's thrust linearisation of a non-reversible motor (``Thrust_Linearization``).
+
+    Thrust fraction ``t`` (clamped to [0, 1]) → actuator ``spin_min + (spin_max −
+    spin_min)·curve(t)``; ``curve(t) = t`` for ``MOT_THST_EXPO = 0``, else the inverse of
+    ``thrust = (1 − e)·a + e·a²`` (lift_max 1, no battery scaling).
+    """
+    t = np.clip(np.asarray(thrust, dtype=float), 0.0, 1.0)
+    e = min(max(float(expo), -1.0), 1.0)
+    if e == 0.0:
+        curve = t
+    else:
+        curve = np.clip(((e - 1.0) + np.sqrt((1.0 - e) ** 2 + 4.0 * e * t)) / (2.0 * e), 0.0, 1.0)
+    return spin_min + (spin_max - spin_min) * curve
+
+
+def actuator_to_pwm(actuator: Vec, *, pwm_min: float, pwm_max: float) -> Vec:
+    """``output_to_pwm``: ``pwm_min + (pwm_max − pwm_min)·actuator`` (µs)."""
+    return pwm_min + (pwm_max - pwm_min) * np.asarray(actuator, dtype=float)

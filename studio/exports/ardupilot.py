@@ -13,6 +13,8 @@ Files (under ``apm/``):
 * ``standard/frame_standard.parm`` — for parallel designs (β = 0) that match an
   ArduPilot standard frame: FRAME_CLASS/FRAME_TYPE and SERVOn_FUNCTION values that
   put ArduPilot's motor map(i) on output i (the map is in the file and FLASHING.md).
+* ``*-qgc.params`` next to each ``.parm`` — the same parameters in QGroundControl's
+  tab-separated format (:mod:`studio.exports.qgc`).
 * ``FLASHING.md`` — the steps.
 
 Every factor comes from :mod:`studio.exports.factors` (A⁺, FRD, normalisation
@@ -28,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from studio.design import Design
-from studio.exports import validate
+from studio.exports import firmware_params, lean_limit, qgc, validate, validate_authority
 from studio.exports.apm_frames import MotorMap, match_standard_frame
 from studio.exports.bundle import ExportError, ExportResult, merge_results, register_format
 from studio.exports.escape import (
@@ -48,6 +50,9 @@ PARM_6DOF = "apm/6dof/frame_6dof.parm"
 LUA_MATRIX = "apm/matrix/frame_matrix.lua"
 PARM_MATRIX = "apm/matrix/frame_matrix.parm"
 PARM_STANDARD = "apm/standard/frame_standard.parm"
+QGC_6DOF = "apm/6dof/frame_6dof-qgc.params"
+QGC_MATRIX = "apm/matrix/frame_matrix-qgc.params"
+QGC_STANDARD = "apm/standard/frame_standard-qgc.params"
 FLASHING = "apm/FLASHING.md"
 
 SCRIPTING_SWITCH_OPTION = 300
@@ -55,6 +60,10 @@ SCRIPTING_SWITCH_OPTION = 300
 
 MOT_THST_HOVER_RANGE = (0.125, 0.6875)
 """ArduPilot's allowed range of MOT_THST_HOVER."""
+
+FRAME_STRING_LIMIT = 22
+"""Characters of a frame string that survive: ArduPilot formats ``"Frame: %s"`` into a
+30-byte buffer (``GCS_MAVLink_Copter.cpp``, ``Log.cpp``): 30 − 7 − 1 (NUL) = 22."""
 
 
 def motor_function(k: int) -> int:
@@ -80,7 +89,7 @@ def _hover_parm_lines(f: MixerFactors) -> list[str]:
         "# Thrust curve: the factors are thrust fractions (omega^2/omega_max^2).",
         "# MOT_THST_EXPO = 0 tells ArduPilot the ESC output is already thrust-linear;",
         "# if your ESC/motor is not, measure its curve and set MOT_THST_EXPO to match.",
-        "MOT_THST_EXPO,0",
+        *firmware_params.parm_lines(),
         f"# Hover thrust fraction from the design's weight: {num(f.hover_throttle, 4)}",
     ]
     if hover != f.hover_throttle:
@@ -104,11 +113,12 @@ def _planar_lines(s: dict[str, float]) -> list[str]:
     if s["planar_ratio"] <= 0:
         return ["--   forward, right: this design produces no planar force (factors 0);"]
     return [
-        f"--   forward, right: one unit = {sig(s['forward_N'], 5)} N = rho x the throttle unit,",
-        f"--     rho = {num(s['planar_ratio'], 4)}: the horizontal/vertical force ratio reachable",
-        "--     in every direction with no rotor below zero (the circle inscribed in the",
-        "--     zero-torque force polygon, the seed's c_p = 1/2 scaling). ArduPilot",
-        "--     multiplies them by throttle, so full stick never drives a rotor to zero;",
+        f"--   forward, right: one unit = {sig(s['forward_N'], 5)} N, the same force as one",
+        "--     throttle unit, so a lean target theta (forward = -sin(pitch), lateral =",
+        "--     sin(roll), times throttle) gives horizontal/vertical force sin(theta);",
+        f"--     rho = {num(s['planar_ratio'], 4)} is the ratio reachable in every direction with",
+        "--     no rotor below zero (circle inscribed in the zero-torque force polygon);",
+        "--     the .parm bounds the lean targets to stay within it (FLASHING.md);",
     ]
 
 
@@ -156,7 +166,7 @@ def lua_6dof(design: Design) -> bytes:
     lines += [
         "",
         f"assert(Motors_6DoF:init({n}), 'studio: unable to set up {n} motors')",
-        f"motors:set_frame_string({lua_string('studio 6DoF ' + frame_label(design.name))})",
+        f"motors:set_frame_string({lua_string(frame_string('6DoF', design.name))})",
         "",
         "-- FULLY_ACT-style flight (seed section 6.5.1): throttle, forward, lateral and yaw are",
         "-- commanded while roll and pitch are regulated at the offsets below. With an RC",
@@ -194,6 +204,17 @@ def frame_label(name: str) -> str:
                    if c.isascii() and (c.isalnum() or c in " -_."))
 
 
+def frame_string(kind: str, name: str) -> str:
+    """``"<kind> <name>"`` cut to :data:`FRAME_STRING_LIMIT` characters (what the GCS shows
+    after ``Frame: ``)."""
+    return f"{kind} {frame_label(name)}"[:FRAME_STRING_LIMIT]
+
+
+def _frame_md(kind: str, name: str) -> str:
+    """:func:`frame_string` for Markdown: the fixed kind, then the escaped name part."""
+    return f"{kind} {markdown_text(frame_string(kind, name)[len(kind) + 1:])}"
+
+
 def lua_matrix(design: Design) -> bytes:
     """``frame_matrix.lua``: MotorsMatrix (FRAME_CLASS 15) roll/pitch/yaw/throttle factors."""
     f = mixer_factors(design)
@@ -215,7 +236,7 @@ def lua_matrix(design: Design) -> bytes:
     lines += [
         "",
         f"assert(MotorsMatrix:init({n}), 'studio: unable to set up {n} motors')",
-        f"motors:set_frame_string({lua_string('studio matrix ' + frame_label(design.name))})",
+        f"motors:set_frame_string({lua_string(frame_string('matrix', design.name))})",
     ]
     return ("\n".join(lines) + "\n").encode()
 
@@ -234,6 +255,12 @@ def parm_scripting(design: Design, *, frame_class: int, script: str) -> bytes:
         *_hover_parm_lines(f),
     ]
     if frame_class == 16:
+        try:
+            limit = lean_limit.lean_limit(design)
+        except ValueError as exc:
+            raise ExportError(f"{quoted(design.name)}: {exc}; a 6DoF export is refused",
+                              check="lean_limit", refused=True) from None
+        lines += lean_limit.parm_lines(limit)
         lines += [
             f"# Optional 4DoF/6DoF switch: give one RC channel option {SCRIPTING_SWITCH_OPTION}"
             " (Scripting1), e.g.",
@@ -289,18 +316,22 @@ def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
             "Load from file; MAVProxy: `param load frame_6dof.parm`).",
             "2. Copy `6dof/frame_6dof.lua` to `APM/scripts/` on the SD card (remove other frame "
             "scripts).",
-            "3. Reboot. The GCS shows `studio 6DoF ...` as the frame.",
+            "3. Reboot. The GCS messages show "
+            f"“Frame: {_frame_md('6DoF', design.name)}” "
+            f"(ArduPilot keeps {FRAME_STRING_LIMIT} characters of a frame string).",
             f"4. Optional: give an RC switch `RCx_OPTION = {SCRIPTING_SWITCH_OPTION}`; low = "
             "4DoF (leans to move), mid/high = 6DoF FULLY_ACT (throttle, forward, lateral, yaw; "
             "roll and pitch held level — seed §6.5.1).",
             "5. Motor test each output, then a tethered hover before free flight.\n",
+            *lean_limit.flashing_lines(lean_limit.lean_limit(design)),
         ]
     elif refusal:
         parts += [f"## 6DoF scripting frame: not exported\n\n{refusal}\n"]  # Markdown-escaped
     parts += [
         "## Scripting matrix frame (FRAME_CLASS 15) — 4-DOF, STABILIZE-style\n",
         "1. Load `matrix/frame_matrix.parm`. 2. Copy `matrix/frame_matrix.lua` to "
-        "`APM/scripts/`. 3. Reboot and motor-test.\n",
+        "`APM/scripts/`. 3. Reboot (the GCS shows "
+        f"“Frame: {_frame_md('matrix', design.name)}”) and motor-test.\n",
     ]
     if mapping:
         parts += [
@@ -310,9 +341,21 @@ def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
             "SERVOn_FUNCTION values apply the motor map in the table above.\n",
         ]
     parts += [
+        "## QGroundControl\n",
+        "QGroundControl does not read `.parm` files. Each `.parm` has a twin `*-qgc.params` "
+        "with the same parameters in QGroundControl's tab-separated format (Vehicle > "
+        "Parameters > Tools > Load from file). QGroundControl refuses the whole file when "
+        f"the vehicle's system id (`SYSID_THISMAV`) is not {qgc.VEHICLE_ID}: set it, or "
+        "change the first column of every line to your id.\n",
         "## Notes\n",
         "- Factors are thrust fractions (ω²/ω_max²); `MOT_THST_EXPO = 0` is exported, which "
         "is right only for a thrust-linear ESC/motor — measure yours and set it to match.",
+        f"- Motor output chain, written explicitly: `MOT_PWM_MIN = {firmware_params.MOT_PWM_MIN}`, "
+        f"`MOT_PWM_MAX = {firmware_params.MOT_PWM_MAX}`, `MOT_SPIN_MIN = "
+        f"{firmware_params.MOT_SPIN_MIN:g}`, `MOT_SPIN_MAX = {firmware_params.MOT_SPIN_MAX:g}`, "
+        f"`MOT_YAW_HEADROOM = {firmware_params.MOT_YAW_HEADROOM}` (ArduPilot's defaults); thrust "
+        "fraction t gives PWM = PWM_MIN + (PWM_MAX − PWM_MIN)·(SPIN_MIN + (SPIN_MAX − "
+        "SPIN_MIN)·t). Calibrate your ESCs to this PWM range.",
         f"- `MOT_THST_HOVER` is set to the design's hover fraction {num(f.hover_throttle, 4)} "
         "(ArduPilot keeps learning it).",
         "- Every exported factor passed the studio's checks before this folder was written; "
@@ -339,7 +382,21 @@ def export_6dof(design: Design) -> ExportResult:
     report["lua_6dof"] = lua_report
     report["parm_6dof"] = validate.check_scripting_parm(parm.decode(), n, frame_class=16)
     report["mixing_round_trip"] = validate.check_mixing_round_trip(design, motors, offsets=offsets)
-    return ExportResult(files={LUA_6DOF: lua, PARM_6DOF: parm}, report=report)
+    params = validate.parse_parm(parm.decode(), check="parm_class_16")
+    report["motor_chain_6dof"] = validate_authority.check_motor_chain(params)
+    report["lean_authority"] = validate_authority.check_lean_authority(design, motors, params)
+    qgc_file, report["qgc_6dof"] = _qgc_twin(design, parm, "frame_6dof.parm", "6DoF scripting")
+    return ExportResult(files={LUA_6DOF: lua, PARM_6DOF: parm, QGC_6DOF: qgc_file}, report=report)
+
+
+def _qgc_twin(design: Design, parm: bytes, source: str, title: str
+              ) -> tuple[bytes, dict[str, Any]]:
+    """The QGroundControl twin of a ``.parm`` file, parsed back and compared."""
+    text = qgc.ardupilot_qgc(parm.decode(), comments=[
+        f"# ArduPilot parameters ({title} frame), the same as {source}",
+        parm_comment(f"for {provenance(design)}"),
+    ])
+    return text, {"passed": True, **qgc.check_qgc_matches_parm(parm.decode(), text.decode())}
 
 
 def export_matrix(design: Design) -> ExportResult:
@@ -353,12 +410,18 @@ def export_matrix(design: Design) -> ExportResult:
         "parm_matrix": validate.check_scripting_parm(parm.decode(), n, frame_class=15),
         "matrix_axes": validate.check_matrix_axes(design, factors),
     }
+    report["motor_chain_matrix"] = validate_authority.check_motor_chain(
+        validate.parse_parm(parm.decode(), check="parm_class_15"))
+    qgc_matrix, report["qgc_matrix"] = _qgc_twin(design, parm, "frame_matrix.parm",
+                                                 "scripting matrix")
     mapping = standard_map(design)
-    files = {LUA_MATRIX: lua, PARM_MATRIX: parm}
+    files = {LUA_MATRIX: lua, PARM_MATRIX: parm, QGC_MATRIX: qgc_matrix}
     if mapping is not None:
         std = parm_standard(design, mapping)
         report["standard_frame"] = validate.check_standard_frame(design, factors, std.decode())
         files[PARM_STANDARD] = std
+        files[QGC_STANDARD], report["qgc_standard"] = _qgc_twin(
+            design, std, "frame_standard.parm", f"standard {mapping.frame.label}")
     return ExportResult(files=files, report=report)
 
 
@@ -371,8 +434,10 @@ def export_standard(design: Design) -> ExportResult:
             "angles and propeller directions of a QUAD/HEXA/OCTA/DECA X frame); use the "
             "scripting matrix (apm-matrix)", check="standard_frame", refused=True)
     result = export_matrix(design)
-    return ExportResult(files={PARM_STANDARD: result.files[PARM_STANDARD]},
-                        report={"standard_frame": result.report["standard_frame"]})
+    return ExportResult(files={PARM_STANDARD: result.files[PARM_STANDARD],
+                               QGC_STANDARD: result.files[QGC_STANDARD]},
+                        report={"standard_frame": result.report["standard_frame"],
+                                "qgc_standard": result.report["qgc_standard"]})
 
 
 def export_apm(design: Design) -> ExportResult:

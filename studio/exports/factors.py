@@ -21,15 +21,17 @@ fractions (ω²/ω_max²) per unit command, normalised so that
 
 * **throttle**: the largest factor is 1, so full throttle drives no motor past 1;
   one throttle unit is ``throttle_N`` newtons of upward force;
-* **forward / right**: one unit is ``ρ·throttle_N`` newtons, where ρ
-  (:func:`planar_ratio`) is the largest horizontal/vertical force ratio the
-  minimum-norm allocation reaches in *every* planar direction without any rotor
-  going below zero — the circle inscribed in the zero-torque force polygon (the
-  seed's c_p = ½ scaling of its FULLY_ACT firmware, §6.4.2). ArduPilot multiplies
-  forward and right by throttle, so full stick in any direction at any throttle
-  asks for at most ρ times the vertical force: it never drives a rotor into its
-  lower limit, where one-way motors would clip and couple into roll and pitch.
-  Forward and right share the scale, so they stay comparable with each other;
+* **forward / right**: one unit is ``throttle_N`` newtons too — the same force as one
+  throttle unit. ArduPilot's 6DoF attitude controller sends ``forward = −sin(pitch
+  target)`` and ``lateral = sin(roll target)`` and the mixer multiplies both by
+  throttle, so a lean target θ asks for a horizontal/vertical force ratio sin θ, the
+  lean-angle ↔ acceleration relation its position controller assumes. ρ
+  (:func:`planar_ratio`, ``scales["planar_ratio"]``) is the largest horizontal/vertical
+  force ratio the minimum-norm allocation reaches in *every* planar direction without
+  any rotor going below zero — the circle inscribed in the zero-torque force polygon
+  (the seed's c_p = ½ scaling, §6.4.2). Demands beyond ρ drive a rotor below zero, so
+  the exported ``.parm`` bounds the lean-angle targets instead
+  (:mod:`studio.exports.lean_limit`);
 * **roll / pitch / yaw**: each axis separately, so its largest |factor| is 0.5 —
   ArduPilot's own normalisation of its standard frames — one unit is
   ``roll_Nm`` / ``pitch_Nm`` / ``yaw_Nm`` newton-metres.
@@ -213,7 +215,7 @@ def _normalise(physical: Mat, omega_max_sq: float) -> tuple[Mat, dict[str, float
     for k, name in enumerate(COMMANDS):
         col = physical[:, k]
         if name in ("throttle", "forward", "right"):
-            per_unit = newton_per_unit * (1.0 if name == "throttle" else rho)
+            per_unit = newton_per_unit  # one forward/right unit = one throttle unit
             scales[f"{name}_N"] = per_unit
         else:
             peak = float(np.max(np.abs(col)))

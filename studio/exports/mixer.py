@@ -12,8 +12,8 @@ Two kinds of numbers:
   ``tau_y``, ``tau_z``) of desired body wrench (minimum-norm inverse of A);
 * **normalised firmware factors** (FRD, ArduPilot's command axes roll, pitch, yaw,
   throttle, forward, right): thrust fraction ω²/ω_max² per unit command, scaled as
-  documented in :mod:`studio.exports.factors` (throttle max 1, forward/right scaled
-  to the force polygon's inscribed circle, roll/pitch/yaw largest |factor| 0.5).
+  documented in :mod:`studio.exports.factors` (throttle max 1, forward/right one
+  throttle unit of force per unit, roll/pitch/yaw largest |factor| 0.5).
 """
 
 from __future__ import annotations
@@ -41,11 +41,13 @@ from studio.exports.text import markdown_table, num, provenance, sig
 NORMALISATION_TEXT = (
     "Factors are thrust fractions (omega^2/omega_max^2) per unit command, from the "
     "minimum-norm inverse A+ of the studio's allocation. throttle: largest factor 1 "
-    "(full throttle drives no motor past 1). forward/right: one unit is rho times the "
-    "throttle unit, rho being the horizontal/vertical force ratio reachable in every "
-    "planar direction with no rotor below zero (the circle inscribed in the zero-torque "
-    "force polygon, the seed's c_p = 1/2 scaling); ArduPilot multiplies them by throttle, "
-    "so full stick never drives a rotor to its lower limit. roll/pitch/yaw: each scaled so its "
+    "(full throttle drives no motor past 1). forward/right: one unit is the same force as "
+    "one throttle unit, so ArduPilot's 6DoF lean target theta (forward = -sin(pitch), "
+    "lateral = sin(roll), multiplied by throttle) gives horizontal/vertical force sin(theta); "
+    "scales.planar_ratio (rho) is the ratio reachable in every planar direction with no rotor "
+    "below zero (the circle inscribed in the zero-torque force polygon, the seed's c_p = 1/2 "
+    "scaling), which the ArduPilot export's lean-angle bound respects. roll/pitch/yaw: each "
+    "scaled so its "
     "largest |factor| is 0.5, as ArduPilot normalises its standard frames."
 )
 """Why and how the firmware factors are normalised (written into every mixer file)."""

@@ -1,72 +1,169 @@
-"""PX4 control-allocation parameters (format ``px4``): ``px4/airframe.params``.
+"""PX4 control-allocation parameters (format ``px4``): ``px4/airframe.params``, ``px4/FLASHING.md``.
 
 A QGroundControl parameter file (``Vehicle-Id Component-Id Name Value Type``,
 tab-separated; load with *Parameters > Tools > Load from file*) with CA_AIRFRAME = 0
 (multirotor), CA_ROTOR_COUNT and, for PX4 rotor k = studio rotor k+1:
 
-* ``CA_ROTORk_PX/PY/PZ``: position in m, FRD, relative to the studio's body origin;
+* ``CA_ROTORk_PX/PY/PZ``: position in m, FRD, relative to the **centre of gravity**
+  (PX4's convention): the studio's body-origin position minus the design's
+  ``body.cog_offset_m``;
 * ``CA_ROTORk_AX/AY/AZ``: unit thrust direction, FRD (a level rotor has AZ = −1);
 * ``CA_ROTORk_CT``: thrust at full command in N, ``b·ω_max²`` (PX4 assumes thrust
   linear in its normalised command);
 * ``CA_ROTORk_KM``: yaw moment per thrust in m, ``d/b`` with PX4's sign (positive for
   a CCW propeller: PX4's moment is ``CT·(p × a) − CT·KM·a``).
 
-Stock PX4 multirotor control commands body-z thrust only: for a tilted airframe the
-allocator uses these axes for roll/pitch/yaw/thrust, but lateral force is not
-commanded (the file says so).
+What PX4 does with a fully-actuated airframe (said in the file header too): every
+built-in PX4 mode (MANUAL/STABILIZED, ALTITUDE, POSITION, MISSION, ...) commands body-z
+thrust only — the multicopter controllers tilt the vehicle to move. Lateral force reaches
+the allocator only in OFFBOARD through attitude setpoints with a 3-D thrust: the MAVLink
+message ``SET_ATTITUDE_TARGET`` (#82) with its ``thrust_body`` field (FRD, normalised per
+axis by PX4's allocator, not newtons: x, y and z are each scaled separately, so equal
+numbers are not equal forces). The motor outputs (Actuators tab) are assigned by hand.
+PX4 supports at most 12 rotors (``ActuatorEffectivenessRotors::NUM_ROTORS_MAX``); larger
+designs are refused. QGroundControl refuses the whole file when its vehicle id (first
+column, 1) differs from the vehicle's ``MAV_SYS_ID``.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from studio.allocation import allocation
 from studio.design import Design
 from studio.exports import validate
-from studio.exports.bundle import ExportResult, register_format
-from studio.exports.escape import px4_comment
+from studio.exports.bundle import ExportError, ExportResult, register_format
+from studio.exports.escape import markdown_text, px4_comment, quoted
 from studio.exports.factors import mixer_factors
+from studio.exports.qgc import COMPONENT_ID, HEADER, VEHICLE_ID
 from studio.exports.text import provenance, sig
 
 PARAMS = "px4/airframe.params"
+FLASHING = "px4/FLASHING.md"
 
 _INT32 = 6
 """MAV_PARAM_TYPE_INT32."""
 _REAL32 = 9
 """MAV_PARAM_TYPE_REAL32."""
 
+PX4_ROTOR_LIMIT = 12
+"""PX4's rotor limit: ``ActuatorEffectivenessRotors::NUM_ROTORS_MAX`` = 12."""
+
+
+def rotor_limit_problem(rotor_count: int) -> str | None:
+    """Why PX4 cannot take ``rotor_count`` rotors, or None."""
+    if rotor_count > PX4_ROTOR_LIMIT:
+        return (f"it has {rotor_count} rotors and PX4's control allocation supports at most "
+                f"{PX4_ROTOR_LIMIT} (ActuatorEffectivenessRotors::NUM_ROTORS_MAX; CA_ROTOR_COUNT "
+                f"is at most {PX4_ROTOR_LIMIT})")
+    return None
+
+
+def cog_frd_m(design: Design) -> np.ndarray:
+    """(3,) the design's centre of gravity in FRD (m), relative to the body origin."""
+    c = np.asarray(design.body.cog_offset_m, dtype=float)
+    return np.array([c[0], -c[1], -c[2]]) + 0.0
+
 
 def px4_params(design: Design) -> bytes:
     """The ``.params`` text of ``design``."""
     f = mixer_factors(design)
+    problem = rotor_limit_problem(f.rotor_count)
+    if problem is not None:
+        raise ExportError(f"{quoted(design.name)} cannot be exported for PX4: {problem}",
+                          check="px4_rotor_limit", refused=True,
+                          details={"rotor_count": f.rotor_count, "limit": PX4_ROTOR_LIMIT})
     b = design.rotor.thrust_coeff
     ct = b * design.rotor.max_speed_rad_s ** 2
     km = design.drag_to_thrust_m
     tilted = any(abs(az - 1.0) > 1e-9 for az in f.axes_flu[:, 2])
+    cog = cog_frd_m(design)
     lines = [
+        f"# Onboard parameters for Vehicle {VEHICLE_ID}",
+        "#",
         px4_comment(f"PX4 control allocation for {provenance(design)}"),
-        "# Load in QGroundControl: Parameters > Tools > Load from file, then reboot.",
+        "# Load in QGroundControl: Vehicle > Parameters > Tools > Load from file, then reboot.",
+        "# QGroundControl refuses this whole file unless the vehicle's MAV_SYS_ID is "
+        f"{VEHICLE_ID}:",
+        "# set it, or change the first column of every line to your vehicle id.",
         "# PX4 rotor k is studio rotor k+1 (rotor 1 front-right, clockwise seen from above).",
-        "# Frame FRD (x forward, y right, z down); positions in m from the studio's body origin.",
+        "# Frame FRD (x forward, y right, z down); positions in m relative to the centre of",
+        f"# gravity (the studio's body origin minus the design's CoG {sig(cog[0], 6)}, "
+        f"{sig(cog[1], 6)}, {sig(cog[2], 6)} m FRD).",
         f"# CT = b * omega_max^2 = {sig(ct)} N (thrust at full command); KM = d/b = {sig(km)} m,",
-        "# positive for CCW propellers. Assign the motor outputs (Actuators tab) yourself.",
-        "# NOTE: stock PX4 multirotor control commands body-z thrust only: lateral force is",
-        "# not commanded" + (" although this airframe's tilted rotors could produce it." if tilted
-                             else "."),
+        "# positive for CCW propellers.",
+        "# Motor outputs are NOT assigned by this file: map PX4 rotor k to its output by hand",
+        "# (QGroundControl: Vehicle Setup > Actuators).",
+        "#",
+        "# What PX4 flies: every built-in PX4 mode (Stabilized, Altitude, Position, Mission,",
+        "# ...) commands body-z thrust only and tilts the vehicle to move"
+        + (" although these tilted rotors could push sideways." if tilted else "."),
+        "# Lateral force reaches the allocator only in OFFBOARD through attitude setpoints",
+        "# with 3-D thrust: MAVLink SET_ATTITUDE_TARGET (#82) with thrust_body[3] (FRD, type",
+        "# mask not ignoring thrust). thrust_body is normalised per axis by PX4's allocator",
+        "# (x, y and z scaled separately), not newtons: equal numbers are not equal forces.",
+        "#",
+        HEADER,
     ]
-    cog = design.body.cog_offset_m
-    if any(abs(c) > 0 for c in cog):
-        lines.append(f"# The design's CoG offset {list(cog)} m (FLU) is not subtracted here.")
-    lines.append("#")
-    lines.append("# Vehicle-Id\tComponent-Id\tName\tValue\tType")
     rows: list[tuple[str, str, int]] = [("CA_AIRFRAME", "0", _INT32),
                                         ("CA_ROTOR_COUNT", str(f.rotor_count), _INT32)]
     for k in range(f.rotor_count):
-        p, a = f.positions_frd_m[k], f.axes_frd[k]
+        p, a = f.positions_frd_m[k] - cog + 0.0, f.axes_frd[k]
         rows += [(f"CA_ROTOR{k}_P{c}", sig(p[j], 9), _REAL32) for j, c in enumerate("XYZ")]
         rows += [(f"CA_ROTOR{k}_A{c}", sig(a[j], 9), _REAL32) for j, c in enumerate("XYZ")]
         rows += [(f"CA_ROTOR{k}_CT", sig(ct, 9), _REAL32),
                  (f"CA_ROTOR{k}_KM", sig(-f.spin[k] * km, 9), _REAL32)]
-    lines += [f"1\t1\t{name}\t{value}\t{kind}" for name, value, kind in rows]
+    lines += [f"{VEHICLE_ID}\t{COMPONENT_ID}\t{name}\t{value}\t{kind}"
+              for name, value, kind in rows]
     return ("\n".join(lines) + "\n").encode()
+
+
+def px4_flashing_md(design: Design) -> bytes:
+    """``px4/FLASHING.md``: the steps, and what PX4 will and will not do with the airframe."""
+    f = mixer_factors(design)
+    cog = cog_frd_m(design)
+    rank = allocation(design).rank
+    rows = "\n".join(f"| {k + 1} | {k} | {f.spin_names()[k].upper()} | "
+                     + " | ".join(sig(v, 6) for v in f.positions_frd_m[k] - cog + 0.0) + " |"
+                     for k in range(f.rotor_count))
+    parts = [
+        f"# PX4: {markdown_text(provenance(design))}\n",
+        "1. In QGroundControl set `MAV_SYS_ID` to "
+        f"{VEHICLE_ID} (or change the first column of every line of `airframe.params` to your "
+        "vehicle id): QGroundControl refuses the whole file when they differ.",
+        "2. Vehicle > Parameters > Tools > Load from file: `airframe.params` (CA_AIRFRAME = 0, "
+        f"CA_ROTOR_COUNT = {f.rotor_count}, CA_ROTORn_*). Reboot.",
+        "3. Vehicle Setup > Actuators: assign the motor outputs **by hand** — PX4 rotor k "
+        "(Motor k+1) is studio rotor k+1; the file does not set any output function. Check "
+        "each motor's position and direction with the actuator test before fitting "
+        "propellers.\n",
+        "| studio rotor | PX4 rotor | propeller | CA_ROTORn_PX | PY | PZ (m, FRD, from CoG) |",
+        "|---:|---:|---|---:|---:|---:|",
+        rows,
+        "",
+        "## What PX4 flies\n",
+        "- Every built-in PX4 mode (Stabilized, Altitude, Position, Mission, Return, ...) "
+        "commands body-z thrust only: the multicopter controllers tilt the vehicle to move, "
+        "exactly as for a parallel-rotor frame. The allocator uses the true tilted axes for "
+        "roll, pitch, yaw and thrust.",
+        "- Lateral force reaches the allocator only in **OFFBOARD**, through attitude "
+        "setpoints with a 3-D thrust: MAVLink `SET_ATTITUDE_TARGET` (#82) with its "
+        "`thrust_body[3]` field (FRD; leave the type-mask bit for thrust clear). `thrust_body` "
+        "is normalised per axis by PX4's allocator — x, y and z are each scaled separately — "
+        "not newtons: equal numbers on x and z are not equal forces.",
+        f"- This design has rank {rank}"
+        + (" (fully actuated): its sideways force is available only through that OFFBOARD "
+           "path." if rank == 6 else " (not fully actuated): it has no independent lateral "
+           "force to command."),
+        f"- `CA_ROTORn_P*` are relative to the centre of gravity, PX4's reference point: the "
+        f"studio subtracted the design's CoG ({sig(cog[0], 6)}, {sig(cog[1], 6)}, "
+        f"{sig(cog[2], 6)}) m FRD from the body-origin positions.",
+        f"- PX4 supports at most {PX4_ROTOR_LIMIT} rotors (ActuatorEffectivenessRotors).",
+        "- The file was checked before export: PX4's effectiveness rebuilt from it equals the "
+        "studio's allocation (moments about the CoG); the result is in `manifest.json`.",
+        "",
+    ]
+    return "\n".join(parts).encode()
 
 
 def export_px4(design: Design) -> ExportResult:
@@ -74,8 +171,10 @@ def export_px4(design: Design) -> ExportResult:
     text = px4_params(design)
     report = validate.check_px4(design, text.decode())
     report["lateral_force_commanded"] = False
+    report["lateral_force_path"] = "OFFBOARD SET_ATTITUDE_TARGET thrust_body (normalised per axis)"
     report["rank"] = allocation(design).rank
-    return ExportResult(files={PARAMS: text}, report={"px4": report})
+    return ExportResult(files={PARAMS: text, FLASHING: px4_flashing_md(design)},
+                        report={"px4": report})
 
 
 register_format("px4", export_px4,

@@ -15,9 +15,15 @@ naming the check, the measured value and the limit:
    Lua 5.3 (:mod:`studio.exports.lua_harness`) with recording fakes: syntax, argument
    count/types/order, motors 0..n−1, ``init(n)``.
 4. :func:`check_px4` — PX4's effectiveness rebuilt from the exported CA_ parameters
-   equals the studio's A (FRD) up to the CT scale.
+   equals the studio's A (FRD, moments taken about the centre of gravity, PX4's
+   reference point) up to the CT scale; at most 12 rotors (PX4's limit).
 5. :func:`check_fully_actuated` — 6DoF only for rank-6 designs (refusal names rank
    and missing axes).
+
+The 6DoF lean-authority sweep (lean targets in every direction, non-level measured
+attitudes, ArduPilot's own lean conversions at the exported ANGLE_MAX/PSC_ANGLE_MAX) and
+the motor output chain check live in :mod:`studio.exports.validate_authority`; the
+QGroundControl twins of the ``.parm`` files are parsed back by :mod:`studio.exports.qgc`.
 """
 
 from __future__ import annotations
@@ -426,9 +432,13 @@ def check_px4(design: Design, text: str) -> dict[str, Any]:
     n = alloc.rotor_count
     if int(params.get("CA_ROTOR_COUNT", -1)) != n:
         raise _fail(check, f"CA_ROTOR_COUNT = {params.get('CA_ROTOR_COUNT')}, design has {n}")
+    if n > 12:
+        raise _fail(check, f"CA_ROTOR_COUNT = {n} exceeds PX4's limit of 12 rotors")
     px4 = px4_effectiveness(params)
     a = allocation_frd(alloc)
-    studio = np.concatenate([a[3:], a[:3]])  # PX4 row order: moments first
+    c = np.asarray(design.body.cog_offset_m, dtype=float) * np.array([1.0, -1.0, -1.0])  # FRD
+    moments = a[3:] - np.cross(c, a[:3].T).T  # about the CoG: τ_c = τ_o − c × F
+    studio = np.concatenate([moments, a[:3]])  # PX4 row order: moments first
     scale = float(np.sum(px4 * studio) / np.sum(studio * studio))
     rel = float(np.linalg.norm(px4 - scale * studio) / np.linalg.norm(scale * studio))
     if rel > PX4_REL_TOL or scale <= 0:
@@ -438,4 +448,5 @@ def check_px4(design: Design, text: str) -> dict[str, Any]:
                     relative_error=rel)
     omega_sq = design.rotor.max_speed_rad_s ** 2
     return {"passed": True, "relative_error": rel, "ct_scale_rad2_s2": scale,
+            "cog_frd_m": c.tolist(), "moments_about": "centre of gravity",
             "ct_scale_over_omega_max_sq": scale / omega_sq}

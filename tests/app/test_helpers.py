@@ -145,7 +145,10 @@ def test_export_downloads_are_the_cli_files(tmp_path: Path) -> None:
     assert members and set(members) == set(exports.export_files(design, "mixer").files)
     for path, data in members.items():
         assert (folder / path).read_bytes() == data
-    name, content = download_payload(design, "px4")
-    (path,) = exports.export_files(design, "px4").files
-    assert name.endswith(path.rsplit("/", 1)[-1])
-    assert (folder / path).read_bytes() == content
+    name, content = download_payload(design, "px4")  # airframe.params + FLASHING.md
+    assert name.endswith("-px4.zip")
+    with zipfile.ZipFile(io.BytesIO(content)) as archive:
+        members = {n: archive.read(n) for n in archive.namelist()}
+    assert set(members) == set(exports.export_files(design, "px4").files)
+    for path, data in members.items():
+        assert (folder / path).read_bytes() == data

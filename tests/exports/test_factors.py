@@ -20,15 +20,16 @@ def test_normalisation_laws_hold_for_any_design(design) -> None:
     assert np.max(f.column("throttle")) == pytest.approx(1.0)
     for name in ("roll", "pitch", "yaw"):
         assert np.max(np.abs(f.column(name))) == pytest.approx(0.5)
-    # forward/right: ρ times the throttle's newtons per unit: factor ratio = ρ·physical ratio
+    # forward/right: one unit is the throttle's newtons per unit (same physical scale)
     k_thr, k_fwd, k_right = (COMMANDS.index(c) for c in ("throttle", "forward", "right"))
     rho = f.scales["planar_ratio"]
+    assert f.scales["forward_N"] == f.scales["right_N"] == f.scales["throttle_N"]
     np.testing.assert_allclose(f.factors[:, k_fwd] / np.max(f.factors[:, k_thr]),
-                               rho * f.physical[:, k_fwd] / np.max(f.physical[:, k_thr]), atol=1e-9)
-    # full stick in any planar direction at any throttle keeps every rotor ≥ 0, tightly
+                               f.physical[:, k_fwd] / np.max(f.physical[:, k_thr]), atol=1e-9)
+    # a planar demand of length ρ (a lean target sin θ = ρ) keeps every rotor ≥ 0, tightly
     theta = np.linspace(0.0, 2 * np.pi, 721)
-    outputs = (f.factors[:, [k_thr]] + np.cos(theta) * f.factors[:, [k_fwd]]
-               + np.sin(theta) * f.factors[:, [k_right]])
+    outputs = (f.factors[:, [k_thr]] + rho * (np.cos(theta) * f.factors[:, [k_fwd]]
+                                              + np.sin(theta) * f.factors[:, [k_right]]))
     assert outputs.min() >= -1e-9
     assert outputs.min() == pytest.approx(0.0, abs=1e-4)
     # one unit of every command is the documented size of wrench on the studio's A
@@ -44,7 +45,7 @@ def test_planar_scale_is_the_seeds_c_p_half_circle_on_the_prototype() -> None:
     # §6.4.2: the hexrotor's force triangle has its inscribed circle at (F/F_z)² = tan²β/4
     f = mixer_factors(load("prototype"))
     assert f.scales["planar_ratio"] == pytest.approx(np.tan(np.pi / 6) / 2, rel=1e-9)
-    assert f.scales["forward_N"] == pytest.approx(f.scales["planar_ratio"] * f.scales["throttle_N"])
+    assert f.scales["forward_N"] == f.scales["throttle_N"]
     assert mixer_factors(load("hexa-x")).scales["planar_ratio"] == 0.0
 
 

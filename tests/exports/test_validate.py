@@ -289,8 +289,8 @@ def test_px4_check_fails_on_corrupted_parameters() -> None:
 
 
 def test_px4_file_warns_about_lateral_force_for_tilted_rotors() -> None:
-    assert "lateral force is\n# not commanded although" in _px4()
-    assert "not commanded." in _px4(HEXA)
+    assert "tilts the vehicle to move although these tilted rotors could push sideways" in _px4()
+    assert "tilts the vehicle to move.\n" in _px4(HEXA)
 
 
 # --- 5. full actuation ---------------------------------------------------------------------------

@@ -28,4 +28,4 @@ MotorsMatrix:add_motor_raw(4, 0.500000, 0.000000, 0.500000, 5)
 MotorsMatrix:add_motor_raw(5, 0.250000, 0.500000, -0.500000, 6)
 
 assert(MotorsMatrix:init(6), 'studio: unable to set up 6 motors')
-motors:set_frame_string('studio matrix hexa-x')
+motors:set_frame_string('matrix hexa-x')

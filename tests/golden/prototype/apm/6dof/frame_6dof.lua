@@ -12,11 +12,12 @@
 -- from the minimum-norm inverse A+ of the studio's allocation):
 --   throttle: largest factor 1, so full throttle drives no motor past 1;
 --     one unit = 87.685 N of upward force;
---   forward, right: one unit = 25.312 N = rho x the throttle unit,
---     rho = 0.2887: the horizontal/vertical force ratio reachable
---     in every direction with no rotor below zero (the circle inscribed in the
---     zero-torque force polygon, the seed's c_p = 1/2 scaling). ArduPilot
---     multiplies them by throttle, so full stick never drives a rotor to zero;
+--   forward, right: one unit = 87.685 N, the same force as one
+--     throttle unit, so a lean target theta (forward = -sin(pitch), lateral =
+--     sin(roll), times throttle) gives horizontal/vertical force sin(theta);
+--     rho = 0.2887 is the ratio reachable in every direction with
+--     no rotor below zero (circle inscribed in the zero-torque force polygon);
+--     the .parm bounds the lean targets to stay within it (FLASHING.md);
 --   roll, pitch, yaw: each scaled so its largest |factor| is 0.5, like ArduPilot's
 --     standard frames; one unit = 7.8956 / 9.117 / 8.208 N*m.
 -- omega_max = 750 rad/s; hover throttle = 0.3565.
@@ -24,15 +25,15 @@
 -- motor output is clamped to +-1 and forward/right are scaled by throttle.
 
 -- add_motor(motor, roll, pitch, yaw, throttle, forward, right, reversible, test order)
-Motors_6DoF:add_motor(0, -0.250000, 0.500000, -0.500000, 1.000000, 0.500000, -0.866025, false, 1)
-Motors_6DoF:add_motor(1, -0.500000, 0.000000, 0.500000, 1.000000, -1.000000, 0.000000, false, 2)
-Motors_6DoF:add_motor(2, -0.250000, -0.500000, -0.500000, 1.000000, 0.500000, 0.866025, false, 3)
-Motors_6DoF:add_motor(3, 0.250000, -0.500000, 0.500000, 1.000000, 0.500000, -0.866025, false, 4)
-Motors_6DoF:add_motor(4, 0.500000, 0.000000, -0.500000, 1.000000, -1.000000, 0.000000, false, 5)
-Motors_6DoF:add_motor(5, 0.250000, 0.500000, 0.500000, 1.000000, 0.500000, 0.866025, false, 6)
+Motors_6DoF:add_motor(0, -0.250000, 0.500000, -0.500000, 1.000000, 1.732051, -3.000000, false, 1)
+Motors_6DoF:add_motor(1, -0.500000, 0.000000, 0.500000, 1.000000, -3.464102, 0.000000, false, 2)
+Motors_6DoF:add_motor(2, -0.250000, -0.500000, -0.500000, 1.000000, 1.732051, 3.000000, false, 3)
+Motors_6DoF:add_motor(3, 0.250000, -0.500000, 0.500000, 1.000000, 1.732051, -3.000000, false, 4)
+Motors_6DoF:add_motor(4, 0.500000, 0.000000, -0.500000, 1.000000, -3.464102, 0.000000, false, 5)
+Motors_6DoF:add_motor(5, 0.250000, 0.500000, 0.500000, 1.000000, 1.732051, 3.000000, false, 6)
 
 assert(Motors_6DoF:init(6), 'studio: unable to set up 6 motors')
-motors:set_frame_string('studio 6DoF prototype')
+motors:set_frame_string('6DoF prototype')
 
 -- FULLY_ACT-style flight (seed section 6.5.1): throttle, forward, lateral and yaw are
 -- commanded while roll and pitch are regulated at the offsets below. With an RC

@@ -12,11 +12,12 @@
 -- from the minimum-norm inverse A+ of the studio's allocation):
 --   throttle: largest factor 1, so full throttle drives no motor past 1;
 --     one unit = 87.685 N of upward force;
---   forward, right: one unit = 25.312 N = rho x the throttle unit,
---     rho = 0.2887: the horizontal/vertical force ratio reachable
---     in every direction with no rotor below zero (the circle inscribed in the
---     zero-torque force polygon, the seed's c_p = 1/2 scaling). ArduPilot
---     multiplies them by throttle, so full stick never drives a rotor to zero;
+--   forward, right: one unit = 87.685 N, the same force as one
+--     throttle unit, so a lean target theta (forward = -sin(pitch), lateral =
+--     sin(roll), times throttle) gives horizontal/vertical force sin(theta);
+--     rho = 0.2887 is the ratio reachable in every direction with
+--     no rotor below zero (circle inscribed in the zero-torque force polygon);
+--     the .parm bounds the lean targets to stay within it (FLASHING.md);
 --   roll, pitch, yaw: each scaled so its largest |factor| is 0.5, like ArduPilot's
 --     standard frames; one unit = 7.8956 / 9.117 / 8.208 N*m.
 -- omega_max = 750 rad/s; hover throttle = 0.3565.
@@ -32,4 +33,4 @@ MotorsMatrix:add_motor_raw(4, 0.500000, 0.000000, -0.500000, 5)
 MotorsMatrix:add_motor_raw(5, 0.250000, 0.500000, 0.500000, 6)
 
 assert(MotorsMatrix:init(6), 'studio: unable to set up 6 motors')
-motors:set_frame_string('studio matrix prototype')
+motors:set_frame_string('matrix prototype')
