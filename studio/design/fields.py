@@ -11,10 +11,15 @@ validated the same way.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
+
+import numpy as np
+
+from studio.design.render import one_line, render_key, render_value
 
 Kind = Literal["int", "float", "str", "sign", "floats", "ints", "signs", "matrix3", "bool"]
 
@@ -31,8 +36,14 @@ class Problem:
     """What would be accepted instead."""
 
     def __str__(self) -> str:
-        shown = "(missing)" if self.value is _MISSING else repr(self.value)
-        return f"{self.key} = {shown}: {self.allowed}"
+        """One line in the design file's language: ``key = value: allowed``.
+
+        The value is TOML-like (``true``, ``"text"``, ``{b = 3e-05}``, ``(missing)``),
+        at most ~80 characters with an ellipsis and its original size; control
+        characters are escaped so a message is always one line.
+        """
+        shown = "(missing)" if self.value is _MISSING else render_value(self.value)
+        return f"{render_key(str(self.key))} = {shown}: {one_line(str(self.allowed))}"
 
 
 class DesignError(ValueError):
@@ -60,6 +71,10 @@ class Spec:
     """Fixed length for list kinds (``None`` = any; cross-checked by the caller)."""
     optional: bool = False
     """``True`` if the key may be omitted or given as no value (stored as ``None``)."""
+    low: float | None = None
+    """Smallest accepted number (inclusive), for every number of a float or list field."""
+    high: float | None = None
+    """Largest accepted number (inclusive), for every number of a float or list field."""
 
 
 def spec_field(default: Any = dataclasses.MISSING, **spec: Any) -> Any:
@@ -71,7 +86,16 @@ def spec_field(default: Any = dataclasses.MISSING, **spec: Any) -> Any:
 
 
 def _is_real(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    if not isinstance(v, int | float) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond the float range
+        return False
+
+
+def _in_range(spec: Spec, x: float) -> bool:
+    return (spec.low is None or x >= spec.low) and (spec.high is None or x <= spec.high)
 
 
 def _convert(spec: Spec, raw: Any) -> Any:
@@ -85,11 +109,11 @@ def _convert(spec: Spec, raw: Any) -> Any:
             raise ValueError
         return raw
     if spec.kind == "int":
-        if isinstance(raw, bool) or not isinstance(raw, int):
+        if isinstance(raw, bool) or not isinstance(raw, int) or not _in_range(spec, raw):
             raise ValueError
         return raw
     if spec.kind == "float":
-        if not _is_real(raw):
+        if not _is_real(raw) or not _in_range(spec, float(raw)):
             raise ValueError
         return float(raw)
     if spec.kind == "sign":
@@ -101,7 +125,8 @@ def _convert(spec: Spec, raw: Any) -> Any:
             raise ValueError
         if spec.length is not None and len(raw) != spec.length:
             raise ValueError
-        item = Spec(kind={"floats": "float", "ints": "int", "signs": "sign"}[spec.kind], allowed="")
+        item = Spec(kind={"floats": "float", "ints": "int", "signs": "sign"}[spec.kind], allowed="",
+                    low=spec.low, high=spec.high)
         return tuple(_convert(item, v) for v in raw)
     if spec.kind == "matrix3":
         if not isinstance(raw, list | tuple) or len(raw) != 3:
@@ -110,9 +135,27 @@ def _convert(spec: Spec, raw: Any) -> Any:
         for row in raw:
             if not isinstance(row, list | tuple) or len(row) != 3 or not all(map(_is_real, row)):
                 raise ValueError
+            if not all(_in_range(spec, float(v)) for v in row):
+                raise ValueError
             rows.append(tuple(float(v) for v in row))
         return tuple(rows)
     raise AssertionError(spec.kind)
+
+
+def did_you_mean(word: str, choices: Any) -> str:
+    """``"did you mean 'x'? "`` for the closest of ``choices`` (difflib), or ``""``."""
+    close = difflib.get_close_matches(str(word)[:200], list(choices), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'? " if close else ""
+
+
+def _passes(spec: Spec, value: Any) -> bool:
+    """``spec.check`` on a converted value; a check that cannot run counts as failed."""
+    if spec.check is None:
+        return True
+    try:
+        return bool(spec.check(value))
+    except (ArithmeticError, ValueError, TypeError, np.linalg.LinAlgError):
+        return False
 
 
 def parse_section(cls: type, table: Any, prefix: str, problems: list[Problem]) -> Any:
@@ -123,7 +166,7 @@ def parse_section(cls: type, table: Any, prefix: str, problems: list[Problem]) -
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in table:
         if key not in fields:
-            allowed = f"unknown key; allowed keys: {', '.join(fields)}"
+            allowed = f"unknown key; {did_you_mean(key, fields)}allowed keys: {', '.join(fields)}"
             problems.append(Problem(f"{prefix}.{key}", table[key], allowed))
     values: dict[str, Any] = {}
     before = len(problems)
@@ -141,7 +184,7 @@ def parse_section(cls: type, table: Any, prefix: str, problems: list[Problem]) -
         except (ValueError, TypeError):
             problems.append(Problem(key, raw, spec.allowed))
             continue
-        if spec.check is not None and not spec.check(value):
+        if not _passes(spec, value):
             problems.append(Problem(key, raw, spec.allowed))
             continue
         values[name] = value
@@ -165,7 +208,7 @@ def check_section(obj: Any, prefix: str) -> list[Problem]:
         except (ValueError, TypeError):
             problems.append(Problem(f"{prefix}.{f.name}", value, spec.allowed))
             continue
-        if spec.check is not None and not spec.check(converted):
+        if not _passes(spec, converted):
             problems.append(Problem(f"{prefix}.{f.name}", value, spec.allowed))
     return problems
 

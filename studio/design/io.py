@@ -20,7 +20,21 @@ from typing import Any
 
 import tomli_w
 
-from studio.design.fields import DesignError, Problem, parse_section, section_to_toml
+from studio.design.fields import (
+    DesignError,
+    Problem,
+    did_you_mean,
+    parse_section,
+    section_to_toml,
+)
+from studio.design.limits import (
+    MAX_DESIGN_BYTES,
+    capped,
+    data_depth_problem,
+    pre_parse_problem,
+    size_problem,
+    text_problems,
+)
 from studio.design.model import SCHEMA_VERSION, Design, cross_check, validate
 from studio.files import write_atomic
 
@@ -58,32 +72,31 @@ def design_from_dict(data: dict[str, Any]) -> Design:
     for key in data:
         if key not in _TOP_LEVEL and key not in sections:
             allowed = ", ".join((*_TOP_LEVEL, *(f"[{s}]" for s in sections)))
-            problems.append(Problem(key, data[key], f"unknown key; allowed: {allowed}"))
+            hint = did_you_mean(key, (*_TOP_LEVEL, *sections))
+            problems.append(Problem(key, data[key], f"unknown key; {hint}allowed: {allowed}"))
     version = data.get("schema_version", SCHEMA_VERSION)
     if version != SCHEMA_VERSION or isinstance(version, bool):
         problems.append(Problem("schema_version", version,
                                 f"this studio reads schema_version = {SCHEMA_VERSION}"))
     name = data.get("name")
-    if not isinstance(name, str) or not name.strip() or len(name) > 80:
-        problems.append(
-            Problem("name", name, "required; a non-empty text of at most 80 characters")
-        )
     description = data.get("description", "")
-    if not isinstance(description, str):
-        problems.append(Problem("description", description, "a text"))
+    problems += text_problems(name, description, name_given="name" in data)
     built: dict[str, Any] = {}
     for key, (cls, required) in sections.items():
         if key not in data:
             if required:
                 problems.append(Problem(key, None, f"required table [{key}] is missing"))
             continue
-        built[key] = parse_section(cls, data[key], key, problems)
+        try:
+            built[key] = parse_section(cls, data[key], key, problems)
+        except DesignError as exc:  # a section's own cross-field checks (the manipulator)
+            problems += exc.problems
     if problems:
-        raise DesignError(problems)
+        raise DesignError(capped(problems))
     design = Design(name=name, description=description, schema_version=SCHEMA_VERSION, **built)
     problems = cross_check(design)
     if problems:
-        raise DesignError(problems)
+        raise DesignError(capped(problems))
     return validate(design)
 
 
@@ -100,12 +113,51 @@ def design_to_dict(design: Design) -> dict[str, Any]:
 
 
 def loads(text: str) -> Design:
-    """Parse a design from TOML text."""
+    """Parse a design from TOML text (at most :data:`MAX_DESIGN_BYTES` bytes of UTF-8).
+
+    Size and nesting are checked before the TOML parser runs; parsed data nested
+    deeper than the schema allows is refused before it is interpreted.
+    """
+    return design_from_dict(parse_toml(text))
+
+
+def parse_toml(text: str) -> dict[str, Any]:
+    """TOML ``text`` parsed with the design-file limits; :class:`DesignError` otherwise.
+
+    At most :data:`MAX_DESIGN_BYTES` bytes, at most ``MAX_NESTING`` levels (checked
+    before parsing, and again on the parsed data); the parser's own failures (syntax,
+    recursion, integers of over 4,300 digits) become one problem naming ``(file)``.
+    Reusable for any TOML input of the studio.
+    """
+    if not isinstance(text, str):
+        raise DesignError([Problem("(file)", type(text).__name__, "must be TOML text")])
+    too_big = size_problem(_utf8_size(text), "(text)")
+    if too_big is not None:
+        raise DesignError([too_big])
+    too_deep = pre_parse_problem(text)
+    if too_deep is not None:
+        raise DesignError([too_deep])
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DesignError([Problem("(file)", "TOML syntax", f"not valid TOML: {exc}")]) from None
-    return design_from_dict(data)
+    except RecursionError:
+        raise DesignError([Problem("(file)", "TOML syntax",
+                                   "nested too deeply for the TOML reader")]) from None
+    except ValueError as exc:  # e.g. an integer of more than 4,300 digits
+        raise DesignError([Problem("(file)", "TOML syntax",
+                                   f"not a valid TOML value: {exc}")]) from None
+    too_deep = data_depth_problem(data)
+    if too_deep is not None:
+        raise DesignError([too_deep])
+    return data
+
+
+def _utf8_size(text: str) -> int:
+    """Bytes of ``text`` in UTF-8, without encoding texts that are clearly too big."""
+    if len(text) > MAX_DESIGN_BYTES:
+        return len(text)
+    return len(text.encode("utf-8", "surrogatepass"))
 
 
 def dumps(design: Design) -> str:
@@ -127,26 +179,68 @@ def preset_names() -> list[str]:
 @cache
 def load_preset(name: str) -> Design:
     """Load a preset by name (cached: designs are immutable)."""
-    path = assets_dir() / "presets" / f"{name}.toml"
-    if not path.is_file():
-        allowed = "unknown preset; one of " + ", ".join(preset_names())
-        raise DesignError([Problem("preset", name, allowed)])
-    return loads(path.read_text(encoding="utf-8"))
+    names = preset_names()
+    if name not in names:
+        raise DesignError([Problem("preset", name, unknown_preset_text(name, names))])
+    return loads((assets_dir() / "presets" / f"{name}.toml").read_text(encoding="utf-8"))
+
+
+def unknown_preset_text(name: str, names: list[str]) -> str:
+    """The refusal of an unknown preset, with a "did you mean" suggestion when one is close."""
+    return (f"unknown preset; {did_you_mean(name, names)}one of {', '.join(names)} "
+            "(or a path to a .toml file)")
 
 
 def load(source: str | os.PathLike[str]) -> Design:
     """Load a design from a preset name or a TOML file path."""
-    text_source = str(source)
+    text_source = os.fsdecode(source) if isinstance(source, os.PathLike) else str(source)
     path = Path(text_source)
-    if path.suffix == ".toml" or os.sep in text_source or path.exists():
-        if not path.is_file():
+    if path.suffix == ".toml" or os.sep in text_source or _exists(path):
+        if not _is_file(path):
             raise DesignError([Problem("(file)", text_source, "no such design file")])
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise DesignError([Problem("(file)", text_source, f"cannot be read: {exc}")]) from None
-        return loads(text)
+        return loads(read_text_limited(path, text_source))
     return load_preset(text_source)
+
+
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except (OSError, ValueError):  # a name too long for the file system, or with NUL
+        return False
+
+
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def read_text_limited(path: Path, shown: str) -> str:
+    """The UTF-8 text of ``path``, refusing files over :data:`MAX_DESIGN_BYTES` unread.
+
+    ``shown`` names the file in refusals (:class:`DesignError`).
+
+    The size is checked before reading and at most limit + 1 bytes are ever read, so
+    a file that grows or lies about its size (``/proc``, a device) cannot exhaust memory.
+    """
+    try:
+        too_big = size_problem(path.stat().st_size, shown)
+        if too_big is not None:
+            raise DesignError([too_big])
+        with path.open("rb") as handle:
+            data = handle.read(MAX_DESIGN_BYTES + 1)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise DesignError([Problem("(file)", shown, f"cannot be read: {reason}")]) from None
+    too_big = size_problem(len(data), shown)
+    if too_big is not None:
+        raise DesignError([too_big])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DesignError([Problem("(file)", shown, f"is not UTF-8 text (byte {exc.start} "
+                                   "cannot be decoded)")]) from None
 
 
 def design_hash(design: Design) -> str:

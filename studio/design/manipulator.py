@@ -33,6 +33,19 @@ from studio.design.fields import DesignError, Problem, check_section, spec_field
 MAX_DH_ROWS = 12
 """Longest DH table accepted."""
 
+ARM_LENGTH_RANGE_M = (-10.0, 10.0)
+"""Every length of the arm (mount position, DH a and d, link CoM coordinates), m."""
+ARM_ANGLE_RANGE_DEG = (-360.0, 360.0)
+"""Every fixed angle of the arm (mount roll/pitch/yaw, DH α and θ), deg."""
+JOINT_ANGLE_RANGE_DEG = (-720.0, 720.0)
+"""Joint limits and positions, deg (a servo may turn at most 720° between its limits)."""
+LINK_MASS_RANGE_KG = (0.0, 1000.0)
+"""Mass of each DH row's link, kg."""
+LINK_INERTIA_LIMIT_KG_M2 = 1e4
+"""Largest magnitude of any link inertia entry, kg·m²."""
+PAYLOAD_RANGE_KG = (0.0, 100.0)
+"""Payload at the tool frame, kg."""
+
 
 def _finite_list(values: tuple[float, ...]) -> bool:
     return 1 <= len(values) <= MAX_DH_ROWS * 6 and all(math.isfinite(v) for v in values)
@@ -56,28 +69,39 @@ class Manipulator:
     """An arm under the body: modified DH table, link inertia, limits, mount, pose, payload."""
 
     mount_position_m: tuple[float, ...] = spec_field(
-        (0.0, 0.0, -0.05), kind="floats", length=3,
-        allowed="a list of 3 lengths in metres (FLU body frame; negative z is below the body)")
+        (0.0, 0.0, -0.05), kind="floats", length=3, low=ARM_LENGTH_RANGE_M[0],
+        high=ARM_LENGTH_RANGE_M[1],
+        allowed="a list of 3 lengths in metres, each from -10 to 10 (FLU body frame; negative z "
+                "is below the body)")
     """(3,) origin of DH frame 0 in the FLU body frame (m); the arm hangs below (z < 0)."""
     mount_rpy_deg: tuple[float, ...] = spec_field(
-        (0.0, 0.0, 0.0), kind="floats", length=3,
-        allowed="a list of 3 angles in degrees [roll, pitch, yaw] (ZYX)")
+        (0.0, 0.0, 0.0), kind="floats", length=3, low=ARM_ANGLE_RANGE_DEG[0],
+        high=ARM_ANGLE_RANGE_DEG[1],
+        allowed="a list of 3 angles in degrees [roll, pitch, yaw] (ZYX), each from -360 to 360")
     """(3,) orientation of frame 0 relative to the body, ZYX Euler (deg)."""
     dh_alpha_deg: tuple[float, ...] = spec_field(
         (180.0, 0.0, 90.0, 0.0, 0.0, 0.0), kind="floats", check=_rows,
-        allowed=f"a list of 1 to {MAX_DH_ROWS} angles in degrees, α_(i−1) of each DH row")
+        low=ARM_ANGLE_RANGE_DEG[0], high=ARM_ANGLE_RANGE_DEG[1],
+        allowed=f"a list of 1 to {MAX_DH_ROWS} angles in degrees, α_(i−1) of each DH row, "
+                "each from -360 to 360")
     """(k,) α_{i−1} of each row (deg): twist about x_{i−1}."""
     dh_a_m: tuple[float, ...] = spec_field(
         (0.0, 0.0, 0.0, 0.10, 0.10, 0.08), kind="floats", check=_rows,
-        allowed=f"a list of 1 to {MAX_DH_ROWS} lengths in metres, a_(i−1) of each DH row")
+        low=ARM_LENGTH_RANGE_M[0], high=ARM_LENGTH_RANGE_M[1],
+        allowed=f"a list of 1 to {MAX_DH_ROWS} lengths in metres, a_(i−1) of each DH row, "
+                "each from -10 to 10")
     """(k,) a_{i−1} of each row (m): offset along x_{i−1} (Table 5.1: a3, a4, a5)."""
     dh_d_m: tuple[float, ...] = spec_field(
         (0.045, 0.0, 0.0, 0.0, 0.0, 0.0), kind="floats", check=_rows,
-        allowed=f"a list of 1 to {MAX_DH_ROWS} lengths in metres, d_i of each DH row")
+        low=ARM_LENGTH_RANGE_M[0], high=ARM_LENGTH_RANGE_M[1],
+        allowed=f"a list of 1 to {MAX_DH_ROWS} lengths in metres, d_i of each DH row, "
+                "each from -10 to 10")
     """(k,) d_i of each row (m): offset along z_i (Table 5.1: d1)."""
     dh_theta_deg: tuple[float, ...] = spec_field(
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), kind="floats", check=_rows,
-        allowed=f"a list of 1 to {MAX_DH_ROWS} angles in degrees, θ_i (offset for servo rows)")
+        low=ARM_ANGLE_RANGE_DEG[0], high=ARM_ANGLE_RANGE_DEG[1],
+        allowed=f"a list of 1 to {MAX_DH_ROWS} angles in degrees, θ_i (offset for servo rows), "
+                "each from -360 to 360")
     """(k,) θ_i of fixed rows, or the zero offset of servo rows (deg)."""
     joint_rows: tuple[int, ...] = spec_field(
         (2, 3, 4, 5), kind="ints", check=_joint_rows,
@@ -85,19 +109,25 @@ class Manipulator:
     """(nq,) 1-based DH rows that are revolute servo joints (Table 5.1: θ2…θ5)."""
     joint_min_deg: tuple[float, ...] = spec_field(
         (-150.0, 0.0, -150.0, -150.0), kind="floats", check=_rows,
-        allowed="a list of angles in degrees, one lower limit per servo row")
+        low=JOINT_ANGLE_RANGE_DEG[0], high=JOINT_ANGLE_RANGE_DEG[1],
+        allowed="a list of angles in degrees, one lower limit per servo row, each from -720 "
+                "to 720")
     """(nq,) lower joint limits (deg)."""
     joint_max_deg: tuple[float, ...] = spec_field(
         (150.0, 150.0, 150.0, 150.0), kind="floats", check=_rows,
-        allowed="a list of angles in degrees, one upper limit per servo row")
+        low=JOINT_ANGLE_RANGE_DEG[0], high=JOINT_ANGLE_RANGE_DEG[1],
+        allowed="a list of angles in degrees, one upper limit per servo row, each from -720 "
+                "to 720")
     """(nq,) upper joint limits (deg)."""
     joint_positions_deg: tuple[float, ...] = spec_field(
         (-45.0, 45.0, 30.0, 0.0), kind="floats", check=_rows,
+        low=JOINT_ANGLE_RANGE_DEG[0], high=JOINT_ANGLE_RANGE_DEG[1],
         allowed="a list of angles in degrees, one per servo row, within the joint limits")
     """(nq,) the design's arm pose (deg); default the seed's §6.3.2 θ_J = [−π/4, π/4, π/6]."""
     link_mass_kg: tuple[float, ...] = spec_field(
         (0.1146, 0.0996, 0.1296, 0.1246, 0.1526, 0.0), kind="floats", check=_nonneg_list,
-        allowed="a list of masses in kg >= 0, one per DH row")
+        low=LINK_MASS_RANGE_KG[0], high=LINK_MASS_RANGE_KG[1],
+        allowed="a list of masses in kg >= 0 (each at most 1000), one per DH row")
     """(k,) mass carried by each row's frame (kg); default sums to 0.621 kg."""
     link_com_m: tuple[float, ...] = spec_field(
         (0.0, 0.0, -0.0225,
@@ -106,7 +136,9 @@ class Manipulator:
          0.065, 0.0, 0.0,
          0.045, 0.0, 0.0,
          0.0, 0.0, 0.0), kind="floats", check=_finite_list,
-        allowed="a list of 3 lengths in metres per DH row: [x, y, z] of each CoM in its frame")
+        low=ARM_LENGTH_RANGE_M[0], high=ARM_LENGTH_RANGE_M[1],
+        allowed="a list of 3 lengths in metres per DH row: [x, y, z] of each CoM in its frame, "
+                "each from -10 to 10")
     """(3k,) centre of mass of each row's mass in its own frame (m), x, y, z per row."""
     link_inertia_kg_m2: tuple[float, ...] = spec_field(
         (3.462e-5, 4.321e-5, 3.916e-5, 0.0, 0.0, 0.0,
@@ -115,11 +147,12 @@ class Manipulator:
          3.659e-5, 1.145e-4, 1.298e-4, 0.0, 0.0, 0.0,
          4.481e-5, 9.441e-5, 1.132e-4, 0.0, 0.0, 0.0,
          0.0, 0.0, 0.0, 0.0, 0.0, 0.0), kind="floats", check=_finite_list,
+        low=-LINK_INERTIA_LIMIT_KG_M2, high=LINK_INERTIA_LIMIT_KG_M2,
         allowed="a list of 6 numbers in kg·m² per DH row: Ixx, Iyy, Izz, Ixy, Ixz, Iyz "
-                "about the row's CoM in its frame")
+                "about the row's CoM in its frame, each at most 10000 in magnitude")
     """(6k,) inertia of each row's mass about its CoM in its frame (kg·m²)."""
     payload_kg: float = spec_field(
-        0.0, kind="float", check=lambda m: 0.0 <= m <= 100.0,
+        0.0, kind="float", low=PAYLOAD_RANGE_KG[0], high=PAYLOAD_RANGE_KG[1],
         allowed="a mass in kg from 0 to 100 (point mass held at the tool frame origin)")
     """Payload held at the tool frame origin (kg)."""
 
@@ -218,4 +251,6 @@ def seed_arm() -> Manipulator:
     return Manipulator()
 
 
-__all__ = ["MAX_DH_ROWS", "Manipulator", "manipulator_problems", "seed_arm"]
+__all__ = ["ARM_ANGLE_RANGE_DEG", "ARM_LENGTH_RANGE_M", "JOINT_ANGLE_RANGE_DEG",
+           "LINK_INERTIA_LIMIT_KG_M2", "LINK_MASS_RANGE_KG", "MAX_DH_ROWS", "PAYLOAD_RANGE_KG",
+           "Manipulator", "manipulator_problems", "seed_arm"]

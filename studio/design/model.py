@@ -14,6 +14,7 @@ import numpy as np
 
 from studio.design.control import ControlGains
 from studio.design.fields import DesignError, Problem, check_section, spec_field
+from studio.design.limits import capped, text_problems
 from studio.design.manipulator import Manipulator
 
 ORIENTATION_CLASSES: tuple[str, ...] = ("J", "K1", "K2", "Q1", "Q2", "Q3", "Q4", "S1", "S2")
@@ -23,8 +24,32 @@ SCHEMA_VERSION = 1
 """Version of the design-file schema written by this studio."""
 
 
-def _pos(v: float) -> bool:
-    return v > 0
+SPAN_RANGE_M = (0.05, 10.0)
+"""Cross-span and comparator span (m): a 50 mm micro-drone to a 10 m heavy-lift airframe."""
+THRUST_COEFF_RANGE = (1e-10, 10.0)
+"""b (N·s²/rad²): a 30 mm micro propeller (~1e-9) to a 5 m rotor (~1)."""
+DRAG_COEFF_RANGE = (1e-13, 1.0)
+"""d (N·m·s²/rad²): b times a drag-to-thrust ratio d/b of 1e-3 m to 0.1 m, with margin."""
+DRAG_TO_THRUST_RANGE_M = (1e-4, 1.0)
+"""d/b (m): real propellers have 0.002–0.1 m; outside this the yaw axis is numerically lost."""
+MAX_SPEED_RANGE_RAD_S = (1.0, 10_000.0)
+"""ω_max (rad/s): slow heavy-lift rotors (~30) to micro motors (~6,000)."""
+TIME_CONSTANT_RANGE_S = (1e-4, 10.0)
+"""τ (s): an ideal instant motor (0.1 ms, used by tests) to a large variable-speed rotor."""
+ROTOR_INERTIA_RANGE_KG_M2 = (1e-10, 100.0)
+"""J_r (kg·m²): a 0.3 g micro propeller (~2e-8) to a 20 kg, 3 m rotor (~15)."""
+MASS_RANGE_KG = (0.01, 1000.0)
+"""m* (kg): a 10 g micro-drone to a 1,000 kg heavy-lift multirotor."""
+BODY_INERTIA_RANGE_KG_M2 = (1e-8, 1e5)
+"""Diagonal entries of J* (kg·m²); off-diagonal entries are bounded by the upper value."""
+COG_OFFSET_RANGE_M = (-10.0, 10.0)
+"""Each coordinate of P_C (m)."""
+ROTOR_ANGLE_RANGE_DEG = (-360.0, 360.0)
+"""Per-rotor α_i (deg)."""
+
+
+def _range(lo: float, hi: float) -> str:
+    return f"from {lo:g} to {hi:g}"
 
 
 @dataclass(frozen=True)
@@ -45,16 +70,23 @@ class Airframe:
     """s_α: α_i = s_α·(−1)^(i+1)·90° in the fully-actuated solution."""
     spin_q1: int = spec_field(kind="sign", allowed="+1 (rotor 1 CW) or -1 (rotor 1 CCW)")
     """Spin of rotor 1: q = −1 is CCW seen from above; q_i = (−1)^(i+1)·q1."""
-    cross_span_m: float = spec_field(kind="float", allowed="a length in metres > 0", check=_pos)
+    cross_span_m: float = spec_field(
+        kind="float", allowed=f"a length in metres {_range(*SPAN_RANGE_M)}",
+        low=SPAN_RANGE_M[0], high=SPAN_RANGE_M[1])
     """Cross-span L (m), rotor-to-opposite-rotor distance; the design's L_i."""
-    comparator_span_m: float = spec_field(kind="float", allowed="a length in metres > 0",
-                                          check=_pos)
+    comparator_span_m: float = spec_field(
+        kind="float", allowed=f"a length in metres {_range(*SPAN_RANGE_M)}",
+        low=SPAN_RANGE_M[0], high=SPAN_RANGE_M[1])
     """Span L_j (m) of the parallel airframe the efficiencies compare against."""
     alpha_deg: tuple[float, ...] | None = spec_field(
-        None, kind="floats", allowed="a list of rotor_count angles in degrees", optional=True)
+        None, kind="floats", optional=True, low=ROTOR_ANGLE_RANGE_DEG[0],
+        high=ROTOR_ANGLE_RANGE_DEG[1],
+        allowed=f"a list of rotor_count angles in degrees, each {_range(*ROTOR_ANGLE_RANGE_DEG)}")
     """Per-rotor α_i (deg) overriding the fully-actuated solution (classes other than S1)."""
     beta_deg: tuple[float, ...] | None = spec_field(
-        None, kind="floats", allowed="a list of rotor_count angles in degrees", optional=True)
+        None, kind="floats", optional=True, low=0.0, high=180.0,
+        check=lambda values: all(b < 180.0 for b in values),
+        allowed="a list of rotor_count angles in degrees, each 0 <= β_i < 180")
     """Per-rotor β_i (deg) overriding the tilt (classes other than S1)."""
     spin: tuple[int, ...] | None = spec_field(
         None, kind="signs", allowed="a list of rotor_count values, each +1 (CW) or -1 (CCW)",
@@ -66,20 +98,32 @@ class Airframe:
 class Rotor:
     """Propeller/motor model shared by all rotors (seed Eq 2.1, Eq 6.1)."""
 
-    thrust_coeff: float = spec_field(kind="float", allowed="b in N·s²/rad², > 0", check=_pos)
+    thrust_coeff: float = spec_field(
+        kind="float", allowed=f"b in N·s²/rad², {_range(*THRUST_COEFF_RANGE)}",
+        low=THRUST_COEFF_RANGE[0], high=THRUST_COEFF_RANGE[1])
     """b: thrust = b·ω² (N·s²/rad²)."""
-    drag_coeff: float = spec_field(kind="float", allowed="d in N·m·s²/rad², > 0", check=_pos)
+    drag_coeff: float = spec_field(
+        kind="float", allowed=f"d in N·m·s²/rad², {_range(*DRAG_COEFF_RANGE)}",
+        low=DRAG_COEFF_RANGE[0], high=DRAG_COEFF_RANGE[1])
     """d: drag torque = d·ω² (N·m·s²/rad²)."""
-    max_speed_rad_s: float = spec_field(kind="float", allowed="ω_max in rad/s, > 0", check=_pos)
+    max_speed_rad_s: float = spec_field(
+        kind="float", allowed=f"ω_max in rad/s, {_range(*MAX_SPEED_RANGE_RAD_S)}",
+        low=MAX_SPEED_RANGE_RAD_S[0], high=MAX_SPEED_RANGE_RAD_S[1])
     """Saturation ω_max (rad/s); speeds are limited to 0 ≤ ω ≤ ω_max."""
-    time_constant_s: float = spec_field(kind="float", allowed="a time in seconds > 0", check=_pos)
+    time_constant_s: float = spec_field(
+        kind="float", allowed=f"a time in seconds {_range(*TIME_CONSTANT_RANGE_S)}",
+        low=TIME_CONSTANT_RANGE_S[0], high=TIME_CONSTANT_RANGE_S[1])
     """First-order motor lag τ (s)."""
-    inertia_kg_m2: float = spec_field(kind="float", allowed="J_r in kg·m², > 0", check=_pos)
+    inertia_kg_m2: float = spec_field(
+        kind="float", allowed=f"J_r in kg·m², {_range(*ROTOR_INERTIA_RANGE_KG_M2)}",
+        low=ROTOR_INERTIA_RANGE_KG_M2[0], high=ROTOR_INERTIA_RANGE_KG_M2[1])
     """Rotor + propeller inertia J_r about its axis (kg·m²), for the gyroscopic torque."""
 
 
 def _spd(m: tuple[tuple[float, ...], ...]) -> bool:
     a = np.asarray(m, dtype=float)
+    if not np.all(np.diag(a) >= BODY_INERTIA_RANGE_KG_M2[0]):
+        return False
     if not np.allclose(a, a.T, rtol=1e-9, atol=1e-12):
         return False
     return bool(np.all(np.linalg.eigvalsh(a) > 0))
@@ -89,13 +133,21 @@ def _spd(m: tuple[tuple[float, ...], ...]) -> bool:
 class Body:
     """Rigid-body properties of the airframe without the arm."""
 
-    mass_kg: float = spec_field(kind="float", allowed="a mass in kg > 0", check=_pos)
+    mass_kg: float = spec_field(
+        kind="float", allowed=f"a mass in kg {_range(*MASS_RANGE_KG)}",
+        low=MASS_RANGE_KG[0], high=MASS_RANGE_KG[1])
     """m* (kg)."""
     inertia_kg_m2: tuple[tuple[float, ...], ...] = spec_field(
-        kind="matrix3", allowed="a 3×3 symmetric positive-definite matrix in kg·m²", check=_spd)
+        kind="matrix3", check=_spd, low=-BODY_INERTIA_RANGE_KG_M2[1],
+        high=BODY_INERTIA_RANGE_KG_M2[1],
+        allowed=f"a 3×3 symmetric positive-definite matrix in kg·m² (diagonal entries "
+                f"{_range(*BODY_INERTIA_RANGE_KG_M2)}, off-diagonal at most "
+                f"{BODY_INERTIA_RANGE_KG_M2[1]:g} in magnitude)")
     """J* (3, 3) about the body origin, FLU (kg·m²)."""
     cog_offset_m: tuple[float, ...] = spec_field(
-        (0.0, 0.0, 0.0), kind="floats", length=3, allowed="a list of 3 lengths in metres")
+        (0.0, 0.0, 0.0), kind="floats", length=3, low=COG_OFFSET_RANGE_M[0],
+        high=COG_OFFSET_RANGE_M[1],
+        allowed=f"a list of 3 lengths in metres, each {_range(*COG_OFFSET_RANGE_M)}")
     """P_C (3,) centre of gravity relative to the body origin, FLU (m)."""
 
 
@@ -126,10 +178,6 @@ class Design:
         return self.rotor.drag_coeff / self.rotor.thrust_coeff
 
 
-def _name_ok(name: object) -> bool:
-    return isinstance(name, str) and bool(name.strip()) and len(name) <= 80
-
-
 def cross_check(design: Design) -> list[Problem]:
     """Checks that involve more than one field."""
     problems: list[Problem] = []
@@ -150,14 +198,20 @@ def cross_check(design: Design) -> list[Problem]:
     if a.beta_deg is not None and not all(0.0 <= b < 180.0 for b in a.beta_deg):
         problems.append(Problem("airframe.beta_deg", list(a.beta_deg),
                                 "each angle must satisfy 0 <= β_i < 180"))
+    r = design.rotor
+    lo, hi = DRAG_TO_THRUST_RANGE_M
+    ratio = r.drag_coeff / r.thrust_coeff
+    if not lo * (1 - 1e-9) <= ratio <= hi * (1 + 1e-9):  # tolerance: d typed as b·limit
+        problems.append(Problem(
+            "rotor.drag_coeff", r.drag_coeff,
+            f"d/b = {ratio:.3g} m with thrust_coeff = {r.thrust_coeff:g}; the drag-to-thrust "
+            f"ratio d/b must be {_range(lo, hi)} m (real propellers: about 0.002 to 0.1 m)"))
     return problems
 
 
 def validate(design: Design) -> Design:
     """Return ``design`` if valid, else raise :class:`DesignError` listing every problem."""
-    problems: list[Problem] = []
-    if not _name_ok(design.name):
-        problems.append(Problem("name", design.name, "a non-empty text of at most 80 characters"))
+    problems = text_problems(design.name, design.description)
     if design.schema_version != SCHEMA_VERSION:
         problems.append(Problem("schema_version", design.schema_version,
                                 f"this studio reads schema_version = {SCHEMA_VERSION}"))
@@ -168,7 +222,7 @@ def validate(design: Design) -> Design:
     if not problems:
         problems += cross_check(design)
     if problems:
-        raise DesignError(problems)
+        raise DesignError(capped(problems))
     return design
 
 

@@ -20,6 +20,7 @@ from studio.design import (
     save,
     with_changes,
 )
+from studio.design.render import render_value
 
 PROTOTYPE_TOML = dumps(load_preset("prototype"))
 
@@ -83,10 +84,10 @@ def test_save_is_atomic_and_loadable(tmp_path) -> None:
         ("airframe.alpha_sign", 0, "+1 or -1"),
         ("airframe.spin_q1", 2, "+1 (rotor 1 CW) or -1 (rotor 1 CCW)"),
         ("airframe.orientation_class", "S3", "one of J, K1"),
-        ("airframe.cross_span_m", 0.0, "> 0"),
-        ("rotor.thrust_coeff", -3e-5, "> 0"),
-        ("rotor.max_speed_rad_s", 0, "> 0"),
-        ("body.mass_kg", 0.0, "> 0"),
+        ("airframe.cross_span_m", 0.0, "a length in metres from 0.05 to 10"),
+        ("rotor.thrust_coeff", -3e-5, "from 1e-10 to 10"),
+        ("rotor.max_speed_rad_s", 0, "ω_max in rad/s, from 1 to 10000"),
+        ("body.mass_kg", 0.0, "a mass in kg from 0.01 to 1000"),
         ("body.inertia_kg_m2", [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]], "symmetric positive-definite"),
         ("body.inertia_kg_m2", [[1, 0, 0], [0, -1, 0], [0, 0, 1]], "symmetric positive-definite"),
         ("body.inertia_kg_m2", [[1, 0], [0, 1]], "3×3"),
@@ -96,7 +97,7 @@ def test_save_is_atomic_and_loadable(tmp_path) -> None:
 def test_bad_value_names_key_value_and_allowed(path: str, value: object, fragment: str) -> None:
     problems = _problems(_edit(path, value))
     assert len(problems) == 1
-    assert problems[0].startswith(f"{path} = {value!r}")
+    assert problems[0].startswith(f"{path} = {render_value(value)}")
     assert fragment in problems[0]
 
 
