@@ -36,6 +36,7 @@ import secrets
 import shutil
 import signal
 import socket
+import stat
 import tempfile
 import time
 from collections.abc import Callable, Iterable
@@ -63,6 +64,15 @@ class OutputError(OSError):
         super().__init__(message)
         self.message = message
         """One sentence naming the path and the reason."""
+
+
+def refuse_nul(*paths: str | os.PathLike[str]) -> None:
+    """Raise :class:`OutputError` when a path holds a NUL character, which no file system
+    allows (the OS calls would raise a bare ``ValueError``)."""
+    for path in paths:
+        if "\x00" in os.fsdecode(os.fspath(path)):
+            raise OutputError(f"the path {_quote(path)} contains a NUL character (\\x00), "
+                              "which no file system allows")
 
 
 def write_step(label: str) -> None:
@@ -148,6 +158,7 @@ def clean_stale(parent: Path, name: str, *,
     ``complete(folder)`` accepts it. Returns one line per action, for messages.
     """
     done: list[str] = []
+    refuse_nul(parent, name)
     try:
         entries = sorted(os.listdir(parent))
     except OSError:
@@ -178,9 +189,19 @@ def write_atomic(path: str | os.PathLike[str], data: bytes | str | Iterable[byte
 
     ``data`` may also be an iterable of byte chunks, written as they come (so a large
     file never has to be in memory at once). Stale temporaries of the same target left by
-    a killed process are removed first (:func:`clean_stale`).
+    a killed process are removed first (:func:`clean_stale`). An existing ``path`` that is
+    not a regular file (a device such as ``/dev/null``, a FIFO, a socket, a folder) is never
+    replaced: :class:`OutputError`, nothing written. A symbolic link is replaced as a link.
     """
     target = Path(path)
+    refuse_nul(target)
+    try:
+        mode = os.lstat(target).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        mode = None
+    if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISLNK(mode)):
+        raise OutputError(f"{_quote(target)} exists and is not a regular file (a device, FIFO, "
+                          "socket or folder); it is never replaced")
     target.parent.mkdir(parents=True, exist_ok=True)
     if isinstance(data, str):
         chunks: Iterable[bytes] = (data.encode("utf-8"),)
@@ -218,6 +239,7 @@ def make_staging_dir(parent: Path, name: str, suffix: str) -> Path:
     kind = suffix.lstrip(".")
     if kind not in ("tmp", "old"):
         raise ValueError(f"staging suffix {suffix!r}: '.tmp' or '.old'")
+    refuse_nul(parent, name)
     folder = Path(parent) / _staging_name(name, kind)
     os.mkdir(folder, 0o700)
     os.chmod(folder, 0o777 & ~_umask())
@@ -297,6 +319,8 @@ def check_output_dir(folder: Path, names: Iterable[str] = ()) -> None:
     created and removed at once: catches read-only, immutable, ``/proc`` and permission
     problems). Raises :class:`OutputError`; leaves nothing behind.
     """
+    names = list(names)
+    refuse_nul(folder, *names)
     folder = Path(os.path.abspath(folder))
     for part in [*folder.parts[1:], *names]:
         size = len(os.fsencode(part))
@@ -319,3 +343,29 @@ def check_output_dir(folder: Path, names: Iterable[str] = ()) -> None:
     except OSError as exc:
         raise OutputError(f"cannot write into {_quote(probe)}: {exc.strerror or exc}") from None
     os.rmdir(made)
+
+
+def write_folder(target: str | os.PathLike[str],
+                 files: Iterable[tuple[str, bytes | str | Iterable[bytes]]]) -> Path:
+    """Publish the folder ``target`` holding ``files`` (relative path, content) atomically.
+
+    The files are written into a staging folder beside ``target``, which then becomes
+    ``target`` in one step (:func:`swap_into_place`; an existing folder is replaced as a
+    whole, so ``target`` always names a complete folder); leftovers of killed earlier
+    writes are cleaned first (:func:`clean_stale`). Whether replacing is allowed is the
+    caller's decision.
+    """
+    out = Path(os.path.abspath(target))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    clean_stale(out.parent, out.name)
+    stage = make_staging_dir(out.parent, out.name, ".tmp")
+    write_step("staging folder")
+    try:
+        for name, data in files:
+            write_atomic(stage / name, data)
+        old = swap_into_place(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    remove_tree(old)
+    return out

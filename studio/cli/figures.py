@@ -10,13 +10,12 @@ staging folder beside DIR and renamed into place (an existing DIR is replaced on
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
 from studio.design import load
+from studio.files import OutputError, check_output_dir, write_folder
 
 
 def register(sub: Any) -> None:
@@ -50,37 +49,6 @@ def _slug(text: str) -> str:
     return keep.strip("-") or "design"
 
 
-def write_folder(target: Path, files: dict[str, bytes], *, force: bool) -> Path:
-    """Write ``files`` into ``target`` atomically (staging folder beside it, then rename)."""
-    from studio.files import make_staging_dir
-
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = make_staging_dir(target.parent, target.name, ".tmp")
-    aside: Path | None = None
-    try:
-        for name, data in files.items():
-            (tmp / name).write_bytes(data)
-        if target.exists():
-            if not force:
-                raise FileExistsError(f"{target} already exists; use --force to replace it")
-            aside = make_staging_dir(target.parent, target.name, ".old")
-            os.replace(target, aside / "old")
-        try:
-            os.replace(tmp, target)
-        except BaseException:
-            if aside is not None:
-                os.replace(aside / "old", target)
-            raise
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if aside is not None:
-            shutil.rmtree(aside, ignore_errors=True)
-        raise
-    if aside is not None:
-        shutil.rmtree(aside, ignore_errors=True)
-    return target
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the command; returns the exit code."""
     from tqdm import tqdm
@@ -90,6 +58,11 @@ def run(args: argparse.Namespace) -> int:
 
     design = load(args.design)
     out = Path(args.out) if args.out else Path(f"figures-{_slug(design.name)}")
+    try:
+        check_output_dir(out)
+    except OutputError as exc:
+        print(f"studio figures: --out: {exc}", file=sys.stderr)
+        return 2
     if out.exists() and not out.is_dir():
         print(f"studio figures: --out {out}: exists and is not a folder", file=sys.stderr)
         return 2
@@ -117,10 +90,14 @@ def run(args: argparse.Namespace) -> int:
         return 2
     finally:
         bar.close()
+    if out.exists() and not args.force:  # appeared while the figures were drawn
+        print(f"studio figures: {out} already exists; use --force to replace it",
+              file=sys.stderr)
+        return 2
     try:
-        write_folder(out, result.files, force=args.force)
-    except FileExistsError as exc:
-        print(f"studio figures: {exc}", file=sys.stderr)
+        write_folder(out, sorted(result.files.items()))
+    except (OSError, ValueError) as exc:
+        print(f"studio figures: cannot write {out}: {exc}", file=sys.stderr)
         return 2
     print(f"wrote {len(result.drawn)} figures ({args.format}) for {design.name} to {out}/ "
           f"(index.html lists them)")

@@ -27,13 +27,9 @@ from studio.design import load
 from studio.files import (
     OutputError,
     check_output_dir,
-    clean_stale,
     is_staging,
-    make_staging_dir,
-    remove_tree,
-    swap_into_place,
     write_atomic,
-    write_step,
+    write_folder,
 )
 from studio.scenarios import SCENARIOS, ScenarioError, run_scenario, scenario_names
 from studio.simulate import MAX_DT_S, MAX_DURATION_S, MAX_STEPS, MIN_DT_S, check_run_size
@@ -132,18 +128,7 @@ def _free_space_problem(out: Path, needed: int) -> str | None:
 def _write(out: Path, files: list[tuple[str, Any]], names: list[str]) -> None:
     """Write the run's files (module docstring: one atomic folder swap, or file by file)."""
     if _run_folder(out, names):
-        out.parent.mkdir(parents=True, exist_ok=True)
-        clean_stale(out.parent, out.name)
-        stage = make_staging_dir(out.parent, out.name, ".tmp")
-        write_step("staging folder")
-        try:
-            for name, data in files:
-                write_atomic(stage / name, data)
-            old = swap_into_place(stage, out)
-        except BaseException:
-            shutil.rmtree(stage, ignore_errors=True)
-            raise
-        remove_tree(old)
+        write_folder(out, files)
         return
     for name, data in files:
         write_atomic(out / name, data)  # also removes a killed earlier write's temporary

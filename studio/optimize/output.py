@@ -14,21 +14,13 @@ import csv
 import io
 import json
 import math
-import shutil
 from pathlib import Path
 from typing import Any
 
 from studio import __version__
 from studio.analysis.metrics import METRIC_NAMES, METRIC_UNITS
 from studio.design import design_hash, dumps, loads
-from studio.files import (
-    clean_stale,
-    make_staging_dir,
-    remove_tree,
-    swap_into_place,
-    write_atomic,
-    write_step,
-)
+from studio.files import write_folder
 from studio.optimize.result import Result
 
 PARAM_COLUMNS: tuple[str, ...] = ("rotor_count", "tilt_deg", "cross_span_m", "alpha_sign",
@@ -162,18 +154,4 @@ def output_files(result: Result) -> list[tuple[str, str]]:
 
 def write_output(result: Result, out: Path) -> Path:
     """Write the folder ``out`` atomically (an existing folder is replaced as a whole)."""
-    out = Path(out).absolute()
-    files = output_files(result)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    clean_stale(out.parent, out.name)
-    stage = make_staging_dir(out.parent, out.name, ".tmp")
-    write_step("staging folder")
-    try:
-        for name, text in files:
-            write_atomic(stage / name, text)
-        old = swap_into_place(stage, out)
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
-    remove_tree(old)
-    return out
+    return write_folder(out, output_files(result))

@@ -37,13 +37,14 @@ maximize = ["lateral_force_at_hover_n", "force_set_volume_n3"]
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from studio.analysis.metrics import METRIC_NAMES, METRIC_UNITS
 from studio.design import Design, DesignError, Problem, load
+from studio.design.io import parse_toml, read_text_limited
+from studio.design.model import SPAN_RANGE_M
 
 _SECTIONS = ("base", "search", "requirements", "objectives")
 _SEARCH_KEYS = ("rotor_count", "tilt_deg", "cross_span_m", "alpha_sign", "spin_q1", "per_rotor",
@@ -153,15 +154,36 @@ def _choices(table: dict[str, Any], key: str, default: list[int], allowed_values
 
 
 def _positive(table: dict[str, Any], key: str, default: float, integer: bool,
-              problems: list[Problem]) -> Any:
+              problems: list[Problem], *, high: float) -> Any:
+    """A whole number in ``[1, high]`` (``integer``) or a number in ``[STEP_MIN[key], high]``."""
     raw = table.get(key, default)
-    ok = (isinstance(raw, int) and not isinstance(raw, bool) and raw >= 1) if integer else (
-        _real(raw) and raw > 0)
+    if integer:
+        ok = isinstance(raw, int) and not isinstance(raw, bool) and 1 <= raw <= high
+        allowed = f"a whole number from 1 to {high:g}"
+    else:
+        low = STEP_MIN[key]
+        ok = _real(raw) and low <= raw <= high
+        allowed = f"a number with {low:g} <= value <= {high:g}"
     if not ok:
-        problems.append(Problem(f"search.{key}", raw,
-                                "a whole number >= 1" if integer else "a number > 0"))
+        problems.append(Problem(f"search.{key}", raw, allowed))
         return default
     return int(raw) if integer else float(raw)
+
+
+STEP_MIN: dict[str, float] = {"tilt_step_deg": 0.01, "cross_span_step_m": 0.001}
+"""Finest grid steps a spec may ask for (a finer grid would not finish in reasonable time)."""
+
+MAX_GRID_DESIGNS = 3_000_000
+"""Largest coarse symmetric grid a spec may ask for (≈ 10× the README's full sweep)."""
+
+
+def _grid_size(counts: tuple[int, ...], tilt: tuple[float, float], span: tuple[float, float],
+               signs: tuple[int, ...], q1: tuple[int, ...], tilt_step: float,
+               span_step: float) -> float:
+    """Designs in the coarse symmetric grid (as a float: it may be astronomically large)."""
+    n_tilt = math.floor((tilt[1] - tilt[0]) / tilt_step) + 1
+    n_span = math.floor((span[1] - span[0]) / span_step) + 1
+    return float(len(counts)) * n_tilt * n_span * len(signs) * len(q1)
 
 
 def _metric_list(table: dict[str, Any], key: str, problems: list[Problem]) -> tuple[str, ...]:
@@ -219,7 +241,8 @@ def spec_from_dict(data: dict[str, Any], *, folder: Path | None = None,
     counts = _choices(search, "rotor_count", [6], (4, 6, 8, 10, 12),
                       "even rotor counts from 4 to 12", problems)
     tilt = _range(search, "tilt_deg", (0.0, 89.5), 0.0, 90.0, True, "degrees", problems)
-    span = _range(search, "cross_span_m", None, 1e-9, math.inf, True, "metres (> 0)", problems)
+    span = _range(search, "cross_span_m", None, SPAN_RANGE_M[0], SPAN_RANGE_M[1], True,
+                  f"metres ({SPAN_RANGE_M[0]:g}–{SPAN_RANGE_M[1]:g})", problems)
     signs = _choices(search, "alpha_sign", [-1, 1], (-1, 1), "+1 / -1", problems)
     q1 = _choices(search, "spin_q1", [-1, 1], (-1, 1), "+1 (rotor 1 CW) / -1 (CCW)", problems)
     per_rotor = search.get("per_rotor", False)
@@ -229,11 +252,18 @@ def spec_from_dict(data: dict[str, Any], *, folder: Path | None = None,
     alpha = _range(search, "alpha_deg", (-180.0, 180.0), -360.0, 360.0, False, "degrees",
                    problems)
     beta = _range(search, "beta_deg", tilt, 0.0, 180.0, True, "degrees", problems)
-    tilt_step = _positive(search, "tilt_step_deg", 1.0, False, problems)
-    span_step = _positive(search, "cross_span_step_m", 0.02, False, problems)
-    levels = _positive(search, "refine_levels", 2, True, problems)
-    population = _positive(search, "population", 48, True, problems)
-    generations = _positive(search, "generations", 40, True, problems)
+    tilt_step = _positive(search, "tilt_step_deg", 1.0, False, problems, high=90.0)
+    span_step = _positive(search, "cross_span_step_m", 0.02, False, problems, high=10.0)
+    levels = _positive(search, "refine_levels", 2, True, problems, high=6)
+    population = _positive(search, "population", 48, True, problems, high=2000)
+    generations = _positive(search, "generations", 40, True, problems, high=2000)
+    if tilt is not None and span is not None and counts and signs and q1:
+        size = _grid_size(counts, tilt, span, signs, q1, tilt_step, span_step)
+        if size > MAX_GRID_DESIGNS:
+            problems.append(Problem(
+                "search", f"{size:.3g} designs in the grid",
+                f"at most {MAX_GRID_DESIGNS:,} grid designs; use a coarser tilt_step_deg or "
+                "cross_span_step_m, or narrower ranges"))
 
     requirements: list[Requirement] = []
     full = False
@@ -283,14 +313,21 @@ def spec_from_dict(data: dict[str, Any], *, folder: Path | None = None,
 
 
 def load_spec(path: str | Path) -> Spec:
-    """Read and validate ``SPEC.toml`` (raises :class:`DesignError`)."""
+    """Read and validate ``SPEC.toml`` (raises :class:`DesignError`).
+
+    The file gets the design files' limits (size, nesting, parser failures) from
+    :func:`studio.design.io.parse_toml`.
+    """
     p = Path(path)
-    if not p.is_file():
-        raise DesignError([Problem("(file)", str(p)[:80], "no such SPEC file")])
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError([Problem("(file)", str(p)[:80], f"cannot be read: {exc}")]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignError([Problem("(file)", "TOML syntax", f"not valid TOML: {exc}")]) from None
+    shown = str(p)[:80]
+    if not _is_file(p):
+        raise DesignError([Problem("(file)", shown, "no such SPEC file")])
+    data = parse_toml(read_text_limited(p, shown))
     return spec_from_dict(data, folder=p.parent)
+
+
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except (OSError, ValueError):  # a name too long for the file system, or with NUL
+        return False

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 
 from studio.analysis.compensation import (
     DEFAULT_SPAN_CLASSES_M,
@@ -15,6 +15,7 @@ from studio.analysis.compensation import (
 )
 from studio.analysis.efficiency import efficiency
 from studio.design import Design, load, with_changes
+from studio.design.model import SPAN_RANGE_M
 from tests.strategies import designs
 
 
@@ -55,6 +56,9 @@ def test_exact_span_for_each_sign_relation() -> None:
 def test_exact_span_restores_unit_roll_pitch_efficiency(design: Design) -> None:
     c = cross_span_compensation(design)
     assert c.exact_for_design_m is not None
+    # The exact span can lie beyond the physical range a design file accepts (steep tilts).
+    assume(SPAN_RANGE_M[0] <= c.exact_for_design_m <= SPAN_RANGE_M[1])
+    assume(SPAN_RANGE_M[0] <= c.approximate_m <= SPAN_RANGE_M[1])
     compensated = with_changes(design, "airframe", cross_span_m=c.exact_for_design_m)
     e = efficiency(compensated)
     assert abs(e.eps_tau_x - 1.0) < 1e-12 and abs(e.eps_tau_y - 1.0) < 1e-12
