@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 from studio import __version__
 from studio.design import DesignError
+from studio.design.render import one_line
 
 COMMANDS: tuple[str, ...] = ("presets", "report", "serve", "export", "simulate",
                               "figures", "sitl", "optimize", "import_")
@@ -39,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def report_design_error(exc: DesignError, source: str | None = None) -> int:
     """Print every problem of ``exc`` on stderr; return exit code 2."""
-    where = f" in {source}" if source else ""
+    where = f" in {one_line(str(source))}" if source else ""
     print(f"studio: the design{where} was refused:", file=sys.stderr)
     for problem in exc.problems:
         print(f"  - {problem}", file=sys.stderr)
