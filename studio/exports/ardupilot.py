@@ -288,6 +288,43 @@ def parm_standard(design: Design, mapping: MotorMap) -> bytes:
     return _parm(lines)
 
 
+def _sitl_lines(design: Design, *, six_dof: bool) -> list[str]:
+    """FLASHING.md's "fly it in SITL first" section (both of ArduPilot's SITL routes)."""
+    from studio.exports.sitl import json_name, sitl_unsupported
+    from studio.sitl.frame_model import model_argument
+
+    folder = "6dof" if six_dof else "matrix"
+    parm = f"<bundle>/apm/{folder}/frame_{folder}.parm"
+    lines = [
+        "## Fly it in ArduPilot SITL first\n",
+        f"Run SITL from a folder of your own with `{folder}/frame_{folder}.lua` copied to its "
+        "`scripts/` (SITL strips a leading `/` from model paths, so paths are relative to "
+        "that folder).\n",
+    ]
+    why = sitl_unsupported(design)
+    if why is None:
+        model = model_argument(design, json_name(design))
+        lines += [
+            "1. SITL's own multicopter model with this design's frame file (export it with "
+            "`--format sitl`; `sitl/SITL.md` lists what SITL's model cannot represent):\n",
+            "   ```bash",
+            f"   arducopter --model {model} --defaults {parm}",
+            "   ```",
+        ]
+    else:
+        lines += [f"1. SITL's own multicopter model cannot fly this design: "
+                  f"{markdown_text(why)}\n"]
+    lines += [
+        "2. The studio's exact plant as SITL's physics, through its JSON interface "
+        "(the design's own b, d, inertia, motor lag and gyroscopic terms):\n",
+        "   ```bash",
+        "   studio sitl DESIGN          # listens on udp 127.0.0.1:9002",
+        f"   arducopter --model JSON:127.0.0.1 --defaults {parm}",
+        "   ```\n",
+    ]
+    return lines
+
+
 def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
                 refusal: str | None) -> bytes:
     """``FLASHING.md``: what to copy where, in order, and what to check before flying.
@@ -340,6 +377,7 @@ def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
             f"FRAME_TYPE {mapping.frame.frame_type}). Wire studio rotor i to output i: the "
             "SERVOn_FUNCTION values apply the motor map in the table above.\n",
         ]
+    parts += _sitl_lines(design, six_dof=six_dof)
     parts += [
         "## QGroundControl\n",
         "QGroundControl does not read `.parm` files. Each `.parm` has a twin `*-qgc.params` "

@@ -283,3 +283,12 @@ def test_px4_flashing_tells_the_same_story() -> None:
         assert needle in doc, needle
     assert "no independent lateral force" in export_files(load("hexa-x"), "px4").files[
         px4.FLASHING].decode()
+
+
+@pytest.mark.parametrize(("preset", "frame"), [("prototype", "hexa"), ("octa-x", "octa"),
+                                               ("dodeca-x", "dodeca-hexa"), ("quad-x", "quad")])
+def test_flashing_prints_the_sitl_commands_with_the_frame_of_the_motor_count(
+        preset: str, frame: str) -> None:
+    text = export_files(load(preset), "apm").files["apm/FLASHING.md"].decode()
+    assert f"--model {frame}:{preset}-sitl.json --defaults <bundle>/apm/" in text
+    assert "--model JSON:127.0.0.1" in text and "studio sitl DESIGN" in text
