@@ -8,6 +8,8 @@ Only this package imports viser. Start it with ``studio serve [DESIGN]`` or
 - :mod:`studio.app.state` — accepted design, undo, coalesced rendering (no viser).
 - :mod:`studio.app.controls` — the design controls.
 - :mod:`studio.app.panels` — the panel interface and the registered panels.
+- :mod:`studio.app.uploads` — the design upload, size-limited before parsing.
+- :mod:`studio.app.access` — the access token of a studio served beyond loopback.
 """
 
 from __future__ import annotations

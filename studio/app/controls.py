@@ -9,12 +9,14 @@ into the widgets after undo, reset, presets, uploads and edits made elsewhere
 from __future__ import annotations
 
 import math
+import traceback
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from studio.app.downloads import Downloads
+from studio.app.uploads import UploadGuard
 from studio.design import (
     ORIENTATION_CLASSES,
     Design,
@@ -30,6 +32,13 @@ from studio.geometry import rotor_geometry
 
 if TYPE_CHECKING:
     from studio.app.session import Session
+
+
+def describe_exception(exc: BaseException) -> str:
+    """``TypeName: message`` of ``exc``, at most ~160 characters."""
+    from studio.app.session import describe_exception as describe
+
+    return describe(exc)
 
 ROTOR_COUNTS: tuple[str, ...] = ("4", "6", "8", "10", "12")
 ALPHA_OPTIONS: dict[int, str] = {1: "+1 (α₁ = +90°)", -1: "−1 (α₁ = −90°)"}
@@ -181,6 +190,7 @@ class Controls:
             self.upload = gui.add_upload_button("Upload design (.toml)", icon="upload",
                                                 mime_type=".toml,text/plain,application/toml")
             self.upload.on_upload(self.session.guarded(self._upload))
+            self.upload_guard = UploadGuard(s, self.upload)
             self.download = gui.add_button("Download design (.toml)", icon="download")
             self.download.on_click(self.session.guarded(self._download))
         self.downloads = Downloads(s)
@@ -257,22 +267,34 @@ class Controls:
         if name == NO_PRESET:
             return
         design = load_preset(name)
-        self.session.propose(design, key=None)
         with self.session.syncing_widgets():
             self.preset.value = NO_PRESET
-        self.session.show_message("refusal", f"Loaded preset “{name}”.", kind="info")
+        self.session.propose(design, key=None, info=f"Loaded preset “{name}”.")
 
     def _upload(self, event: Any) -> None:
         uploaded = event.target.value
+        guard = self.upload_guard
+        name = str(uploaded.name)[:80]
         try:
-            text = uploaded.content.decode("utf-8")
-        except UnicodeDecodeError:
-            raise DesignError([Problem("(file)", uploaded.name, "must be UTF-8 TOML text")]) \
-                from None
-        design = loads(text)  # DesignError → shown by the guard; nothing changes
-        self.session.propose(design, key=None)
-        self.session.show_message("refusal", f"Loaded {uploaded.name} ({design.name}).",
-                                  kind="info")
+            data = guard.content(uploaded)  # size checked before anything is decoded
+            del uploaded
+            try:
+                text = data.decode("utf-8")
+            except UnicodeDecodeError:
+                raise DesignError([Problem("(file)", name, "must be UTF-8 TOML text")]) \
+                    from None
+            del data
+            design = loads(text)
+        except DesignError as exc:
+            guard.refuse(None, exc)
+            return
+        except Exception as exc:  # never a traceback in the page, never a dead server
+            traceback.print_exc()
+            guard.refuse(None, DesignError([Problem(
+                "(file)", name, f"could not be read ({describe_exception(exc)})")]))
+            return
+        self.session.propose(design, key=None, info=f"Loaded {name} ({design.name}).",
+                             on_refusal=lambda exc: guard.refuse(None, exc))
 
     def _download(self, _event: Any) -> None:
         design = self.session.design

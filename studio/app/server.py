@@ -7,6 +7,11 @@ non-blocking form used by tests, the benchmark and the screenshot script.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import ctypes.util
+import errno
+import functools
+import gc
 import ipaddress
 import socket
 import sys
@@ -16,9 +21,33 @@ from typing import Any
 
 import viser
 
+from studio.app.access import TOKEN_QUERY, token_required
 from studio.app.panels import Panel
 from studio.app.session import CAMERA_LOOK_AT, CAMERA_POSITION, Session
 from studio.design import Design
+
+
+def release_memory() -> None:
+    """Collect the reference cycles a closed session leaves (bound methods, widget
+    callbacks) at once and hand freed heap pages back to the system (glibc's
+    ``malloc_trim``), so a server's memory falls again when its tabs close."""
+    gc.collect()
+    trim = _malloc_trim()
+    if trim is not None:
+        with contextlib.suppress(Exception):
+            trim(0)
+
+
+@functools.cache
+def _malloc_trim() -> Any:
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):  # not glibc
+        return None
+
+
+RELEASE_DELAY_S = 2.0
+"""Seconds after the last closed tab before its memory is collected and returned."""
 
 
 class PortBusyError(RuntimeError):
@@ -46,6 +75,8 @@ def check_port(host: str, port: int) -> None:
         try:
             probe.bind((host, port))
         except OSError as exc:
+            if exc.errno != errno.EADDRINUSE:
+                raise
             raise PortBusyError(
                 f"port {port} on {host} is already in use ({exc.strerror}); stop the other "
                 f"program or choose another port with --port"
@@ -63,18 +94,26 @@ class StudioServer:
         port: int = 8080,
         panels: list[type[Panel]] | None = None,
         merge_window_s: float = 0.8,
+        token: str | None = None,
     ) -> None:
         check_port(host, port)
         self.design = design
         """The design every new tab starts with."""
+        self.token = token
+        """Access token every HTTP request and websocket must show (``None``: open)."""
         self._panels = panels
         self._merge_window_s = merge_window_s
         self._lock = threading.Lock()
         self.sessions: dict[int, Session] = {}
         """Live sessions by viser client id."""
-        with contextlib.redirect_stdout(sys.stderr):
+        self._release_timer: threading.Timer | None = None
+        with contextlib.redirect_stdout(sys.stderr), token_required(token) as guard:
             self.viser = viser.ViserServer(host=host, port=port, label="Multirotor Design Studio",
                                            verbose=False)
+        if token is not None and guard.count == 0:  # fail closed
+            with contextlib.redirect_stdout(sys.stderr):
+                self.viser.stop()
+            raise RuntimeError("could not install the access-token check on viser's server")
         self.viser.gui.configure_theme(control_width="large", show_share_button=False)
         self.viser.initial_camera.position = CAMERA_POSITION
         self.viser.initial_camera.look_at = CAMERA_LOOK_AT
@@ -93,10 +132,15 @@ class StudioServer:
 
     @property
     def url(self) -> str:
-        """Address to open in a browser."""
+        """Address to open in a browser (without the token)."""
         host = self.host
         shown = f"[{host}]" if ":" in host else host
         return f"http://{shown}:{self.port}"
+
+    def url_for(self, host: str | None = None) -> str:
+        """Address to open in a browser, with ``/?token=…`` when a token is set."""
+        base = self.url if host is None else f"http://{host}:{self.port}"
+        return base if self.token is None else f"{base}/?{TOKEN_QUERY}={self.token}"
 
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
@@ -118,6 +162,18 @@ class StudioServer:
             session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.close()
+            del session
+            self._schedule_release()
+
+    def _schedule_release(self) -> None:
+        """Run :func:`release_memory` once tabs stopped closing for a moment (a full
+        collection takes ~0.1–0.5 s, so twenty tabs closed together cost one)."""
+        with self._lock:
+            if self._release_timer is not None:
+                self._release_timer.cancel()
+            self._release_timer = threading.Timer(RELEASE_DELAY_S, release_memory)
+            self._release_timer.daemon = True
+            self._release_timer.start()
 
     def wait_for_sessions(self, count: int, timeout: float = 30.0) -> list[Session]:
         """Block until ``count`` sessions exist; return them (oldest first)."""
@@ -134,6 +190,8 @@ class StudioServer:
         with self._lock:
             sessions = list(self.sessions.values())
             self.sessions.clear()
+            if self._release_timer is not None:
+                self._release_timer.cancel()
         for session in sessions:
             session.close()
         with contextlib.redirect_stdout(sys.stderr):
@@ -146,17 +204,24 @@ class StudioServer:
         self.stop()
 
 
-def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080) -> None:
-    """Serve the studio on ``host:port`` until interrupted (Ctrl-C)."""
-    if not is_loopback(host):
-        print(
-            f"studio: warning: serving on {host}, which is not a loopback address: anyone who "
-            "can reach this machine can open the studio (there is no login).",
-            file=sys.stderr,
-        )
-    server = StudioServer(design, host=host, port=port)
-    local = "" if host not in ("0.0.0.0", "::") else f" (on this machine: http://127.0.0.1:{server.port})"
-    print(f"studio: serving “{design.name}” at {server.url}{local}  (Ctrl-C to stop)", flush=True)
+def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080,
+          token: str | None = None) -> None:
+    """Serve the studio on ``host:port`` until interrupted (Ctrl-C).
+
+    ``token``: the shared secret every client must show (``None``: none; callers
+    serving a non-loopback address must pass one — ``studio serve`` does).
+    """
+    if not is_loopback(host) and token is None:
+        raise ValueError(f"serving on {host} (not a loopback address) needs an access token")
+    server = StudioServer(design, host=host, port=port, token=token)
+    local = ("" if host not in ("0.0.0.0", "::")
+             else f" (on this machine: {server.url_for('127.0.0.1')})")
+    if token is not None:
+        print("studio: clients must show the access token; anyone with this address can "
+              "open the studio, so share it only with the people meant to use it.",
+              file=sys.stderr)
+    print(f"studio: serving “{design.name}” at {server.url_for()}{local}  (Ctrl-C to stop)",
+          flush=True)
     try:
         while True:
             time.sleep(3600)

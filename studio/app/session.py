@@ -3,9 +3,16 @@
 A session is created in ``on_client_connect`` and closed on disconnect, so two
 people designing at once never see each other's changes and a closed tab frees
 its state. Design edits go through :meth:`Session.edit` / :meth:`Session.propose`
-(validated at once; a refusal is shown and the previous design stays), and the
-page is redrawn by the session's worker thread (:mod:`studio.app.state`), which
-coalesces fast slider drags and batches each redraw in ``client.atomic()``.
+(validated at once, then derived for every panel — :meth:`Session.derive`; a
+refusal is shown and the previous design stays everywhere: page, download, undo),
+and the page is redrawn by the session's worker thread (:mod:`studio.app.state`),
+which coalesces fast slider drags and batches each redraw in ``client.atomic()``.
+
+Message slots at the top of the design panel: ``refusal`` (why a change was
+refused, or what was loaded), ``error`` (an unexpected failure of a control),
+``render`` (a failed redraw), ``export``, ``upload`` and ``panel:<Name>``. The
+``error`` and ``render`` slots are cleared by the next successful change, load
+or redraw.
 """
 
 from __future__ import annotations
@@ -26,7 +33,7 @@ from studio.app import analysis as app_analysis
 from studio.app.controls import Controls
 from studio.app.panels import Panel, load_panels
 from studio.app.state import DesignState
-from studio.design import Design, DesignError, with_changes
+from studio.design import Design, DesignError, Problem, with_changes
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -39,6 +46,25 @@ CAMERA_POSITION = (-1.45, -0.86, 0.86)
 airframe's right is on the right of the screen."""
 CAMERA_LOOK_AT = (0.15, 0.0, 0.2)
 """Initial camera target (m)."""
+TRANSIENT_SLOTS = ("error", "render")
+"""Message slots cleared by the next successful change, load or redraw."""
+EXCEPTION_TEXT_CHARS = 160
+"""At most this many characters of an exception's text are shown in the page."""
+
+
+def short_text(text: str, limit: int = EXCEPTION_TEXT_CHARS) -> str:
+    """``text`` cut to ``limit`` characters (with an ellipsis), on one line."""
+    flat = " ".join(text.split())
+    return flat if len(flat) <= limit else flat[:limit - 1] + "…"
+
+
+def describe_exception(exc: BaseException) -> str:
+    """``TypeName: message`` of ``exc``, shortened for the page."""
+    return short_text(f"{type(exc).__name__}: {exc}")
+
+
+class RedrawRefused(DesignError):
+    """A valid design some panel cannot derive (the change is refused as a whole)."""
 
 
 class Session:
@@ -63,9 +89,11 @@ class Session:
         self._local = threading.local()
         self._lock = threading.RLock()
         self._messages: dict[str, str] = {}
+        self._message_seq: dict[str, int] = {}
+        self._messages_lock = threading.RLock()
         self._closed = False
         self.state = DesignState(
-            design, render=self._render, on_error=self._render_failed,
+            design, render=self._render, on_error=self._render_failed, accept=self.derive,
             merge_window_s=merge_window_s,
         )
         """Accepted design, undo stack and render worker."""
@@ -93,21 +121,62 @@ class Session:
         return self.propose(lambda d: with_changes(d, section, **changes), source=source, key=key)
 
     def propose(self, change: Design | Callable[[Design], Design], *, source: object = None,
-                key: str | None = None) -> bool:
-        """Make ``change`` the design (validated); sync the controls except ``source``.
+                key: str | None = None, info: str | None = None,
+                on_refusal: Callable[[DesignError], None] | None = None) -> bool:
+        """Make ``change`` the design (validated and derived); sync the controls except
+        ``source``.
 
-        A :class:`DesignError` is shown in the page and the previous design stays.
+        A :class:`DesignError` (also a design the panels cannot derive) is shown in the
+        page (by ``on_refusal(exc)`` when given) and the previous design stays.
+        ``info`` is shown when the change is not refused (e.g. "Loaded …"). Returns
+        ``True`` only for an accepted change.
         """
         with self._lock:
             try:
                 accepted = self.state.propose(change, key=key)
             except DesignError as exc:
-                self.show_refusal(exc)
+                (on_refusal or self.show_refusal)(exc)
                 return False
-            self.clear_message("refusal")
+            self._succeeded()
+            if info is None:
+                self.clear_message("refusal")
+            else:
+                self.show_message("refusal", info, kind="info")
             if accepted:
                 self.sync_widgets(self.state.design, skip=source)
             return accepted
+
+    def derive(self, design: Design) -> None:
+        """Derive everything the page will draw for ``design`` — the analysis bundle and
+        each panel's ``derive(design)`` — without touching the page.
+
+        Raises :class:`RedrawRefused` naming each part that failed, so a design the
+        redraw cannot handle is refused before it becomes the session's design.
+        """
+        failures: list[Problem] = []
+        try:
+            app_analysis.analyse(design)
+        except Exception as exc:
+            failures.append(self._redraw_problem("analysis", exc))
+        else:
+            for panel in list(self.panels):
+                deriver = getattr(panel, "derive", None)
+                if deriver is None:
+                    continue
+                try:
+                    deriver(design)
+                except Exception as exc:
+                    failures.append(self._redraw_problem(type(panel).__name__, exc))
+        if failures:
+            raise RedrawRefused(failures)
+
+    @staticmethod
+    def _redraw_problem(part: str, exc: BaseException) -> Problem:
+        if not isinstance(exc, DesignError):
+            traceback.print_exc()
+        return Problem(f"redraw ({part})", short_text(str(exc), 80) or type(exc).__name__,
+                       f"the studio cannot draw this design ({type(exc).__name__} in "
+                       f"{part}); change the values back into a drawable range")
 
     def undo(self) -> bool:
         """Undo the last change; ``False`` if there was none."""
@@ -116,6 +185,7 @@ class Session:
             if previous is None:
                 self.show_message("refusal", "Nothing to undo.", kind="info")
                 return False
+            self._succeeded()
             self.clear_message("refusal")
             self.sync_widgets(previous)
             return True
@@ -123,7 +193,12 @@ class Session:
     def reset(self) -> bool:
         """Return to the design the session started with (undoable)."""
         with self._lock:
-            accepted = self.state.reset()
+            try:
+                accepted = self.state.reset()
+            except DesignError as exc:
+                self.show_refusal(exc)
+                return False
+            self._succeeded()
             self.clear_message("refusal")
             if accepted:
                 self.sync_widgets(self.state.design)
@@ -176,7 +251,7 @@ class Session:
                 self.show_refusal(exc)
             except Exception as exc:  # never let client input kill the server
                 traceback.print_exc()
-                self.show_message("error", f"{type(exc).__name__}: {exc}", kind="error")
+                self.show_message("error", describe_exception(exc), kind="error")
             return None
 
         return wrapper  # type: ignore[return-value]
@@ -207,36 +282,61 @@ class Session:
         with handle:
             yield handle
 
-    def show_refusal(self, exc: DesignError) -> None:
+    def show_refusal(self, exc: DesignError, *, title: str = "Change refused") -> None:
         """Show why a change was refused (each problem: field, value, what is allowed)."""
         lines = "".join(f"<li><code>{html.escape(str(p))}</code></li>" for p in exc.problems)
         self.show_message(
             "refusal",
-            f"<b>Change refused</b> — the design is unchanged:<ul style='margin:0.2em 0'>"
-            f"{lines}</ul>",
+            f"<b>{html.escape(title)}</b> — the design is unchanged:"
+            f"<ul style='margin:0.2em 0'>{lines}</ul>",
             kind="error", raw=True,
         )
 
-    def show_message(self, slot: str, text: str, *, kind: str = "error", raw: bool = False) -> None:
-        """Show ``text`` in the message box at the top of the design panel."""
+    def show_message(self, slot: str, text: str, *, kind: str = "error", raw: bool = False,
+                     seq: int | None = None) -> None:
+        """Show ``text`` in the message box at the top of the design panel (``seq``: the
+        design sequence number the message is about, default the latest; a redraw of a
+        later design clears ``error`` and ``render`` messages)."""
         colours = {"error": ("#fdecea", "#b71c1c"), "info": ("#e8f1fb", "#0d47a1"),
                    "warning": ("#fff4e5", "#8a4b00")}
         bg, fg = colours.get(kind, colours["error"])
         body = text if raw else html.escape(text)
-        self._messages[slot] = (
-            f"<div class='studio-message studio-{kind}' data-slot='{slot}' style='background:{bg};"
-            f"color:{fg};padding:0.4em 0.6em;border-radius:4px;margin:0.2em 0.5em;"
-            f"font-size:0.85em'>{body}</div>"
-        )
-        self._refresh_messages()
+        slot_attr = html.escape(slot, quote=True)
+        with self._messages_lock:
+            self._messages[slot] = (
+                f"<div class='studio-message studio-{kind}' data-slot='{slot_attr}' "
+                f"style='background:{bg};color:{fg};padding:0.4em 0.6em;border-radius:4px;"
+                f"margin:0.2em 0.5em;font-size:0.85em'>{body}</div>"
+            )
+            self._message_seq[slot] = self.state.seq if seq is None else seq
+            self._refresh_messages()
 
     def clear_message(self, slot: str) -> None:
         """Remove the message in ``slot`` if there is one."""
-        if self._messages.pop(slot, None) is not None:
-            self._refresh_messages()
+        with self._messages_lock:
+            self._message_seq.pop(slot, None)
+            if self._messages.pop(slot, None) is not None:
+                self._refresh_messages()
+
+    def message(self, slot: str) -> str | None:
+        """The HTML shown in ``slot`` (``None`` when the slot is empty)."""
+        with self._messages_lock:
+            return self._messages.get(slot)
+
+    def _succeeded(self, *, rendered_seq: int | None = None) -> None:
+        """A change, load or redraw succeeded: clear the ``error`` and ``render`` slots
+        (after a redraw only messages older than the design drawn)."""
+        with self._messages_lock:
+            for slot in TRANSIENT_SLOTS:
+                if slot not in self._messages:
+                    continue
+                if rendered_seq is None or self._message_seq.get(slot, 0) < rendered_seq:
+                    self.clear_message(slot)
 
     def close(self) -> None:
-        """Stop the worker and the panels (the tab has gone)."""
+        """Stop the worker and the panels (the tab has gone) and release what the session
+        holds: panels, widget syncs, the analysis bundle, upload bytes and the handlers it
+        registered on the connection, so nothing of the tab outlives it."""
         self._closed = True
         with self._lock:
             for timer in self._timers.values():
@@ -250,11 +350,23 @@ class Session:
                     closer(self)
                 except Exception:
                     traceback.print_exc()
+        controls = getattr(self, "controls", None)
+        guard = getattr(controls, "upload_guard", None)
+        if guard is not None:
+            guard.release()
+            guard.close()
+        self.panels = []
+        self._syncs.clear()
+        self.analysis = None
+        self.timings.clear()
 
     # -- internals -----------------------------------------------------------------------
 
     def _refresh_messages(self) -> None:
-        content = "".join(self._messages.values())
+        if self._closed:
+            return
+        with self._messages_lock:
+            content = "".join(self._messages.values())
         self._message_box.content = f"<div id='studio-messages'>{content}</div>"
         self.client.flush()
 
@@ -301,12 +413,16 @@ class Session:
         )
 
     def _render(self, design: Design, previous: Design | None) -> None:
+        if self._closed:
+            return
         t0 = time.perf_counter()
         self.analysis = app_analysis.analyse(design)
         timings: dict[str, float] = {"analysis": time.perf_counter() - t0}
         failed: list[str] = []
         with self.client.atomic():
             for panel in self.panels:
+                if self._closed:  # the tab went away mid-redraw: stop drawing into it
+                    return
                 t1 = time.perf_counter()
                 try:
                     panel.update(self, design, previous)
@@ -321,11 +437,14 @@ class Session:
                 if name not in failed and f"panel:{name}" in self._messages:
                     self.clear_message(f"panel:{name}")
             last = self.state.records[-1].seconds if self.state.records else None
-            self._status.content = self._status_html(design, self.state.rendering_seq, last)
+            seq = self.state.rendering_seq
+            self._status.content = self._status_html(design, seq, last)
+            self._succeeded(rendered_seq=seq)
         self.client.flush()
         timings["total"] = time.perf_counter() - t0
         self.timings.append(timings)
 
     def _render_failed(self, exc: BaseException) -> None:
-        self.show_message("render", f"Redraw failed: {type(exc).__name__}: {exc}", kind="error")
+        self.show_message("render", f"Redraw failed: {describe_exception(exc)}", kind="error",
+                          seq=self.state.rendering_seq)
 

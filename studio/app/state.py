@@ -3,8 +3,12 @@
 No viser here, so the logic is unit-tested without a browser.
 
 - :meth:`DesignState.propose` validates a new design *immediately* (a refused
-  edit raises :class:`~studio.design.DesignError` and changes nothing) and makes
-  it the accepted design; rendering happens later on the worker thread.
+  edit raises :class:`~studio.design.DesignError` and changes nothing), then
+  runs the ``accept`` check (the session derives everything its panels will
+  draw; a design that cannot be derived is refused the same way) and only then
+  makes it the accepted design; drawing happens later on the worker thread.
+  So the page, the downloaded design and undo never hold a design the redraw
+  cannot handle.
 - The worker renders the *latest* accepted design whenever it differs from the
   one on screen. While a render runs, further edits only replace the pending
   slot, so during a fast slider drag the stale intermediate designs are dropped
@@ -27,6 +31,8 @@ from studio.design import Design
 
 Render = Callable[[Design, Design | None], None]
 """``render(design, previous)``: show ``design`` (``previous`` = what was shown)."""
+Accept = Callable[[Design], None]
+"""``accept(design)``: raise :class:`~studio.design.DesignError` to refuse ``design``."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +56,7 @@ class DesignState:
         *,
         render: Render,
         on_error: Callable[[BaseException], None] | None = None,
+        accept: Accept | None = None,
         merge_window_s: float = 0.8,
         undo_limit: int = 200,
         clock: Callable[[], float] = time.monotonic,
@@ -63,6 +70,7 @@ class DesignState:
         self._rendering_seq = 0
         self._render = render
         self._on_error = on_error
+        self._accept = accept
         self._merge_window_s = merge_window_s
         self._clock = clock
         self._undo: deque[Design] = deque(maxlen=undo_limit)
@@ -123,14 +131,17 @@ class DesignState:
         """Accept ``change`` (a design, or a function of the current one).
 
         Returns ``False`` when the result equals the current design. A
-        :class:`~studio.design.DesignError` raised while building it propagates and
-        leaves everything unchanged. ``key`` names the control for undo merging.
+        :class:`~studio.design.DesignError` raised while building it, or by the
+        ``accept`` check, propagates and leaves everything unchanged (design,
+        undo stack, what is drawn). ``key`` names the control for undo merging.
         """
         with self._cond:
             current = self._design
             new = change(current) if callable(change) else change
             if new == current:
                 return False
+            if self._accept is not None:
+                self._accept(new)
             now = self._clock()
             merge = (
                 key is not None

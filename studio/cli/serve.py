@@ -1,8 +1,17 @@
-"""``studio serve [DESIGN] [--host 127.0.0.1] [--port 8080]``: the browser studio."""
+"""``studio serve [DESIGN] [--host 127.0.0.1] [--port 8080] [--token TOKEN]``: the browser
+studio.
+
+On a loopback address (the default) the studio is open to this machine only and
+needs no token. Any other ``--host`` (e.g. ``0.0.0.0``) requires a shared secret:
+``--token``, else the ``STUDIO_TOKEN`` environment variable, else a random one made
+at start; the printed URL carries it (``http://HOST:PORT/?token=…``) and clients
+without it are refused (HTTP and websocket, ``403``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Any
 
@@ -14,13 +23,19 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "serve", help="open the design studio in the browser",
         description="Serve the browser design studio (viser). Every browser tab is its own "
-                    "session with its own design.")
+                    "session with its own design. On a non-loopback --host every client must "
+                    "show an access token (--token, else $STUDIO_TOKEN, else a random one "
+                    "printed in the URL).")
     parser.add_argument("design", nargs="?", default="prototype",
                         help="preset name or design TOML file (default: prototype)")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1; other addresses expose the "
-                             "studio to the network)")
+                             "studio to the network and require an access token)")
     parser.add_argument("--port", type=_port, default=8080, help="TCP port (default 8080)")
+    parser.add_argument("--token", default=None,
+                        help="shared secret clients must show (16-256 URL-safe characters; "
+                             "default: $STUDIO_TOKEN, else random for a non-loopback --host, "
+                             "none on loopback)")
     parser.set_defaults(func=run)
 
 
@@ -28,20 +43,47 @@ def _port(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid port {text!r}: an integer 1-65535") from None
+        raise argparse.ArgumentTypeError(f"invalid port {text[:80]!r}: an integer 1-65535") \
+            from None
     if not 1 <= value <= 65535:
         raise argparse.ArgumentTypeError(f"invalid port {value}: an integer 1-65535")
     return value
 
 
+def resolve_token(host: str, given: str | None, environ: dict[str, str]) -> tuple[str | None,
+                                                                                  str | None]:
+    """``(token, problem)``: ``--token``, else ``$STUDIO_TOKEN``, else a random token for
+    a non-loopback ``host`` (none on loopback); ``problem`` names what is wrong."""
+    from studio.app.access import TOKEN_ENV, generate_token, token_problem
+    from studio.app.server import is_loopback
+
+    source, token = "--token", given
+    if token is None and environ.get(TOKEN_ENV):
+        source, token = TOKEN_ENV, environ[TOKEN_ENV]
+    if token is not None:
+        problem = token_problem(token)
+        if problem is not None:
+            return None, f"{source} = {token[:80]!r}: must be {problem}"
+        return token, None
+    return (None if is_loopback(host) else generate_token()), None
+
+
 def run(args: argparse.Namespace) -> int:
-    """Serve until Ctrl-C; exit code 2 for a bad design, 1 for a busy port."""
+    """Serve until Ctrl-C; exit code 2 for bad input, 1 for a busy port."""
     design = load(args.design)  # DesignError → printed by studio.cli.main, exit 2
+    token, problem = resolve_token(args.host, args.token, dict(os.environ))
+    if problem is not None:
+        print(f"studio: {problem}", file=sys.stderr)
+        return 2
     from studio.app.server import PortBusyError, serve
 
     try:
-        serve(design, host=args.host, port=args.port)
+        serve(design, host=args.host, port=args.port, token=token)
     except PortBusyError as exc:
         print(f"studio: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # e.g. an address this machine does not have
+        print(f"studio: cannot serve on {args.host[:80]!r} port {args.port}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return 2
     return 0

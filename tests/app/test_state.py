@@ -155,3 +155,26 @@ def test_session_debounce_runs_once_after_the_drag_settles() -> None:
     deadline = threading.Event()
     deadline.wait(0.4)
     assert calls == [4]
+
+
+def test_accept_check_refuses_before_anything_changes(proto: Design) -> None:
+    """A design the ``accept`` check refuses (the session derives every panel there) leaves
+    design, sequence and undo untouched; the next acceptable one goes through."""
+    from studio.design import Problem
+
+    def accept(design: Design) -> None:
+        if design.airframe.tilt_deg == 33.0:
+            raise DesignError([Problem("redraw (Test)", "boom", "cannot be drawn")])
+
+    rendered: list[Design] = []
+    state = DesignState(proto, render=lambda d, p: rendered.append(d), accept=accept)
+    assert state.propose(lambda d: tilt(d, 20.0), key="tilt")
+    seq, undo = state.seq, state.can_undo
+    with pytest.raises(DesignError, match="redraw"):
+        state.propose(lambda d: tilt(d, 33.0), key="tilt")
+    assert state.design.airframe.tilt_deg == 20.0 and state.seq == seq
+    assert state.can_undo == undo
+    with pytest.raises(DesignError):
+        state.propose(tilt(proto, 33.0))
+    assert state.undo() == proto
+    assert state.undo() is None

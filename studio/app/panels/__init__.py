@@ -32,6 +32,11 @@ The interface (exact)::
   ``session.analysis`` is ``studio.analysis.summary.analyse(design)``, computed
   once per redraw for all panels; read numbers from the library, never compute
   physics in a panel.
+- Optional ``derive(design)`` computes, without touching any handle, everything
+  ``update`` will need for ``design`` (call the library's cached functions). The
+  session calls it for every proposed design *before* accepting it: if it raises,
+  the change is refused as a whole with a message naming the panel, and the page,
+  "Download design" and undo keep the last good design. Keep it pure and fast.
 - Optional ``close(session)`` is called when the tab disconnects (stop threads).
 
 Session API for panels: ``session.design`` (latest accepted design, which may
@@ -82,6 +87,10 @@ PANELS: list[str] = [
     "studio.app.panels.arm:ArmPanel",
     "studio.app.panels.manipulator:ManipulatorPanel",
     "studio.app.panels.simulate:SimulatePanel",
+    "studio.app.panels.optimise:OptimisePanel",
+    "studio.app.panels.learn:LearnPanel",
+    "studio.app.panels.share:SharePanel",
+    "studio.app.panels.demonstrator:DemonstratorPanel",
 ]
 """Registered panels as ``"module:Class"`` import strings, in build/update order."""
 

@@ -121,6 +121,11 @@ class AirframePanel:
         self._span = -1.0
         self._positions = None
 
+    def derive(self, design: Design) -> None:
+        """Rotor frames and propeller size of ``design``; raises if they cannot be derived."""
+        geometry = rotor_geometry(design)
+        meshes.prop_scale(design.airframe.cross_span_m, geometry.rotor_count)
+
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         geometry = rotor_geometry(design)
         if geometry.rotor_count != self._n:

@@ -116,6 +116,11 @@ class ArmPanel:
         self._session.edit("manipulator", source=event.target, key=f"manipulator.joint{j}",
                            joint_positions_deg=tuple(pose))
 
+    def derive(self, design: Design) -> None:
+        """The arm's link frames (when there is an arm); raises if they cannot be derived."""
+        if design.manipulator is not None:
+            _manipulator_api().link_frames(design)
+
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         key = self._structure_key(design)
         if previous is None or key != self._structure:

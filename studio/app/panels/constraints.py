@@ -211,6 +211,24 @@ class ConstraintsPanel:
 
     # -- update --------------------------------------------------------------------------
 
+    def derive(self, design: Design) -> None:
+        """Compute every shape this panel draws for ``design`` (the library caches them);
+        raises if one cannot be derived."""
+        force_polygon(design)
+        poly = attitude_polytope(design)
+        float(poly.extent([0.0, 0.0, 1.0]))
+        attitude_slice(design, 0.0)
+        attitude_slice(design, float(self.yaw_ratio.value))
+        ws = wrench_set(design)
+        hover = hover_margins(design)
+        _margins_html(ws, hover)
+        force_set = ws.force_set_at_zero_torque
+        if force_set is not None:
+            h = np.asarray(force_set.halfspaces, dtype=float)
+            polygon_from_halfspaces(
+                np.column_stack([h[:, 0], h[:, 1], h[:, 2] * float(hover.wrench[2]) + h[:, 3]]),
+                axes=("Fx", "Fy"))
+
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         n = design.airframe.rotor_count
         force_key = (n, force_polygon(design) is None)

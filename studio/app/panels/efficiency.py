@@ -42,6 +42,9 @@ def _relation_label(sign_relation: int) -> str:
 class EfficiencyPanel:
     """Efficiency curves, isoclines and the table of current values."""
 
+    def __init__(self) -> None:
+        self._memo: tuple[Design, dict[str, Any]] | None = None
+
     def build(self, session: Session) -> None:
         gui = session.gui
         with session.tab("Efficiency"):
@@ -92,7 +95,12 @@ class EfficiencyPanel:
                 axes=({"label": "β (°)"}, {"label": "compensated span L_i (m)"}))
             gui.add_markdown(notes.ISOCLINES)
 
-    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+    def derive(self, design: Design) -> dict[str, Any]:
+        """Every plot series, scale and the table of ``design`` (pure; the last result is
+        kept for the redraw). Raises if the design cannot be shown."""
+        memo = self._memo
+        if memo is not None and memo[0] == design:
+            return memo[1]
         a = design.airframe
         beta = a.tilt_deg
         eff = efficiency(design)
@@ -104,33 +112,47 @@ class EfficiencyPanel:
         at = int(np.argmin(np.abs(grid - beta)))
         mark = np.full(grid.shape, np.nan)
         mark[at] = curves.eps_tau_x[rel_row, at]
-        self.torque_plot.data = (
-            grid, curves.eps_z, curves.eps_tau_x[0], curves.eps_tau_x[1],
-            curves.eps_n_x_plus[0], curves.eps_n_x_plus[1], mark)
-        top = 1.15 * max(1.0, float(np.nanmax(curves.eps_tau_x)))
-        plots.set_scales(self.torque_plot, plots.scales(y=(0.0, round(top, 2))))
+        torque = (grid, curves.eps_z, curves.eps_tau_x[0], curves.eps_tau_x[1],
+                  curves.eps_n_x_plus[0], curves.eps_n_x_plus[1], mark)
+        torque_top = 1.15 * max(1.0, float(np.nanmax(curves.eps_tau_x)))
         yaw_mark = np.full(grid.shape, np.nan)
         yaw_mark[at] = curves.eps_tau_z[rel_row, at]
-        self.yaw_plot.data = (grid, curves.eps_tau_z[0], curves.eps_tau_z[1], yaw_mark)
+        yaw = (grid, curves.eps_tau_z[0], curves.eps_tau_z[1], yaw_mark)
         finite = curves.eps_tau_z[np.isfinite(curves.eps_tau_z)]
-        top = 1.1 * float(finite.max()) if finite.size else 1.0
-        plots.set_scales(self.yaw_plot, plots.scales(y=(0.0, float(f"{top:.2g}"))))
+        yaw_top = 1.1 * float(finite.max()) if finite.size else 1.0
 
         iso_grid = plots.with_point(ISOCLINE_GRID_DEG, min(beta, 89.0))
         iso = isoclines(beta_deg=iso_grid, drag_to_thrust_m=design.drag_to_thrust_m,
                         span_classes_m=(*DEFAULT_SPAN_CLASSES_M, a.comparator_span_m))
-        assert iso.exact_m is not None
+        if iso.exact_m is None:
+            raise ValueError("the isoclines have no exact spans")
         iso_mark = plots.marker(iso_grid, min(beta, 89.0), a.cross_span_m)
-        self.iso_plot.data = (iso_grid, *iso.approximate_m, iso.exact_m[0][-1],
-                              iso.exact_m[1][-1], iso_mark)
-        top = max(2.2, 1.1 * a.cross_span_m)
-        plots.set_scales(self.iso_plot, plots.scales(y=(0.0, top)))
+        iso_data = (iso_grid, *iso.approximate_m, iso.exact_m[0][-1], iso.exact_m[1][-1],
+                    iso_mark)
+        iso_top = max(2.2, 1.1 * a.cross_span_m)
 
         t63 = table63_reading(beta_rad=math.radians(beta), alpha_sign=a.alpha_sign,
                               spin_q1=a.spin_q1, span_m=a.cross_span_m,
                               comparator_span_m=a.comparator_span_m,
                               drag_to_thrust_m=design.drag_to_thrust_m)
-        self.table.content = self._table(design, eff, comp, float(t63.eps_tau_xy))
+        view = {
+            "torque": torque, "torque_scales": plots.scales(y=(0.0, round(torque_top, 2))),
+            "yaw": yaw, "yaw_scales": plots.scales(y=(0.0, float(f"{yaw_top:.2g}"))),
+            "iso": iso_data, "iso_scales": plots.scales(y=(0.0, iso_top)),
+            "table": self._table(design, eff, comp, float(t63.eps_tau_xy)),
+        }
+        self._memo = (design, view)
+        return view
+
+    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        view = self.derive(design)
+        self.torque_plot.data = view["torque"]
+        plots.set_scales(self.torque_plot, view["torque_scales"])
+        self.yaw_plot.data = view["yaw"]
+        plots.set_scales(self.yaw_plot, view["yaw_scales"])
+        self.iso_plot.data = view["iso"]
+        plots.set_scales(self.iso_plot, view["iso_scales"])
+        self.table.content = view["table"]
 
     def _table(self, design: Design, eff: Any, comp: Any, t63_xy: float) -> str:
         a = design.airframe

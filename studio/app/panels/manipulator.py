@@ -242,6 +242,13 @@ class ManipulatorPanel:
 
     # -- update (worker thread, inside the session's atomic batch) -------------------------
 
+    def derive(self, design: Design) -> None:
+        """The arm report of ``design`` (cached by design); raises if it cannot be derived."""
+        if design.manipulator is not None:
+            from studio.manipulator.report import manipulator_report
+
+            manipulator_report(design)
+
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         m = design.manipulator
         self._folder.visible = m is not None

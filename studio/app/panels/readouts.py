@@ -13,6 +13,7 @@ import numpy as np
 
 from studio.allocation import allocation
 from studio.analysis.compensation import cross_span_compensation
+from studio.analysis.summary import condition_number_text
 from studio.analysis.wrench_set import HoverMargins, hover_margins
 from studio.app import meshes, notes
 from studio.conventions import GRAVITY_M_S2, spin_name
@@ -32,8 +33,7 @@ def badge_html(design: Design) -> str:
     else:
         colour, text = "#b26a00", "UNDER-ACTUATED"
         detail = "cannot produce independently: " + ", ".join(alloc.missing_axes)
-    cond = alloc.condition_number
-    cond_text = "∞" if not math.isfinite(cond) else f"{cond:.3g}"
+    cond_text = html.escape(condition_number_text(alloc))  # ∞ when rank A < 6
     return (
         f"<div id='studio-badge' data-rank='{alloc.rank}' style='padding:0.3em 0.6em'>"
         f"<span style='background:{colour};color:white;border-radius:4px;padding:2px 8px;"
@@ -145,12 +145,18 @@ class ReadoutsPanel:
             self.compensation = gui.add_html("")
             gui.add_markdown(notes.READOUTS)
 
-    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+    def derive(self, design: Design) -> tuple[str, str, str, str]:
+        """The four HTML blocks of ``design`` (pure; raises if the design cannot be shown)."""
         hover = hover_margins(design)
-        _set(self.badge, badge_html(design))
-        _set(self.hover, hover_html(design, hover))
-        _set(self.forces, forces_html(design, hover))
-        _set(self.compensation, compensation_html(design))
+        return (badge_html(design), hover_html(design, hover), forces_html(design, hover),
+                compensation_html(design))
+
+    def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        badge, hover, forces, compensation = self.derive(design)
+        _set(self.badge, badge)
+        _set(self.hover, hover)
+        _set(self.forces, forces)
+        _set(self.compensation, compensation)
 
 
 def _set(handle: Any, content: str) -> None:
