@@ -46,7 +46,7 @@ def design_from_code(code: str) -> Design:
     text = code.strip()
     if "design=" in text:  # a whole link was pasted
         text = text.rsplit("design=", 1)[1].split("&", 1)[0].split("#", 1)[0]
-    body = text[len(PREFIX):] if text.startswith(PREFIX) else None
+    body = text[len(PREFIX):].rstrip("=") if text.startswith(PREFIX) else None
     if body is None or len(text) > MAX_CODE_CHARS or not _ALPHABET.fullmatch(body) or not body:
         raise DesignError([Problem("design code", _shown(code), _ALLOWED)])
     try:

@@ -91,6 +91,7 @@ PANELS: list[str] = [
     "studio.app.panels.learn:LearnPanel",
     "studio.app.panels.share:SharePanel",
     "studio.app.panels.demonstrator:DemonstratorPanel",
+    "studio.app.presentation:PresentationPanel",
 ]
 """Registered panels as ``"module:Class"`` import strings, in build/update order."""
 
