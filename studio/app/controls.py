@@ -1,13 +1,18 @@
 """The design controls of a session (right-hand panel): every editable design field.
 
-Each widget edits one field through :meth:`Session.edit` (validated; a refusal
-is shown and the design stays). :meth:`Controls.sync` writes the design back
-into the widgets after undo, reset, presets, uploads and edits made elsewhere
-(e.g. the β slider updates the exact β entry and vice versa).
+Each widget edits one field through :meth:`Session.propose` (validated; a refusal
+is shown and the design stays). Typed fields (numbers and per-rotor lists) are text
+fields in viser forms that commit their whole text on Enter, when another control is
+used, or when idle (:mod:`studio.app.entries`) — never keystroke by keystroke. A
+refusal names the field, what was typed and what is allowed in the field's units,
+and the widget shows the accepted value again. :meth:`Controls.sync` writes the
+design back into the widgets after undo, reset, presets, uploads and edits made
+elsewhere (e.g. the β slider updates the exact β entry and vice versa).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import traceback
 from collections.abc import Callable
@@ -15,7 +20,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from studio.app.downloads import Downloads
+from studio.app.downloads import Downloads, design_file_name
+from studio.app.entries import (
+    IDLE_COMMIT_S,
+    Entry,
+    EntryEditor,
+    FieldUnits,
+    field_refusal,
+    format_number,
+    parse_number,
+    range_in_units,
+)
 from studio.app.uploads import UploadGuard
 from studio.design import (
     ORIENTATION_CLASSES,
@@ -28,6 +43,8 @@ from studio.design import (
     preset_names,
     with_changes,
 )
+from studio.design.model import DRAG_TO_THRUST_RANGE_M, THRUST_COEFF_RANGE
+from studio.design.render import one_line
 from studio.geometry import rotor_geometry
 
 if TYPE_CHECKING:
@@ -80,19 +97,138 @@ class Controls:
     def __init__(self, session: Session) -> None:
         self.session = session
         self._bindings: list[tuple[Any, Callable[[Design], Any]]] = []
+        self.entries = EntryEditor(guard=session.guarded)
+        """The typed fields (commit on Enter, on leaving the field or when idle)."""
+        self._commits = itertools.count(1)
 
     # -- building ------------------------------------------------------------------------
 
     def _bind(self, handle: Any, getter: Callable[[Design], Any],
               on_change: Callable[[Any], None]) -> Any:
-        """Register ``handle`` (shows ``getter(design)``; calls ``on_change(value)`` on edit)."""
-        guarded = self.session.guarded(lambda event: on_change(event.target.value))
-        handle.on_update(guarded)
+        """Register ``handle`` (shows ``getter(design)``; calls ``on_change(value)`` on edit).
+
+        Using it commits any typed field first (the browser would have blurred it)."""
+        handle.on_update(self._leaving(lambda event: on_change(event.target.value)))
         self._bindings.append((handle, getter))
         return handle
 
+    def _leaving(self, fn: Callable[[Any], None]) -> Callable[[Any], None]:
+        """``fn`` guarded, after committing every typed field (another control is used)."""
+
+        def run(event: Any) -> None:
+            self.entries.commit_all()
+            fn(event)
+
+        return self.session.guarded(run)
+
     def _edit(self, section: str, handle: Any, **changes: Any) -> None:
-        self.session.edit(section, source=handle, **changes)
+        key = f"{section}.{'/'.join(sorted(changes))}"
+        self.session.propose(lambda d: with_changes(d, section, **changes), source=handle,
+                             key=key, on_refusal=self._restoring(handle))
+
+    def _restoring(self, handle: Any) -> Callable[[DesignError], None]:
+        """A refusal handler: show the refusal, then show the accepted value in ``handle``
+        again (a dropdown must not keep showing a refused option)."""
+
+        def refuse(exc: DesignError) -> None:
+            self.session.show_refusal(exc)
+            getter = next((g for h, g in self._bindings if h is handle), None)
+            if getter is not None:
+                with self.session.syncing_widgets():
+                    handle.value = getter(self.session.design)
+
+        return refuse
+
+    def _set_field(self, units: FieldUnits, handle: Any, value: Any, typed: str,
+                   change: Callable[[Design, Any], Design],
+                   shown: Callable[[Design], Any] | None = None, skip: bool = True) -> bool:
+        """Propose ``change(design, value)`` for the field ``units`` (``typed``: its text).
+
+        A refusal names the field, the text as typed and what is allowed in the field's
+        units, says which value the field keeps, and shows that value in the field again.
+        ``skip``: leave ``handle`` as it is when the change is accepted (a slider being
+        dragged); typed fields are rewritten with the accepted value (``1e3`` → ``1000``).
+        """
+
+        def refuse(exc: DesignError) -> None:
+            self._refuse_field(units, handle, typed, exc, shown, unchanged=not skip)
+
+        # A slider's values while dragged merge into one undo step (same key); each commit
+        # of a typed field is a change of its own (a key never used again).
+        key = f"field:{units.label}" if skip else f"field:{units.label}#{next(self._commits)}"
+        return self.session.propose(lambda d: change(d, value), source=handle if skip else None,
+                                    key=key, on_refusal=refuse)
+
+    def _refuse_field(self, units: FieldUnits, handle: Any, typed: str, exc: DesignError,
+                      shown: Callable[[Design], Any] | None, *, unchanged: bool = True) -> None:
+        """Show the refusal of ``typed`` in field ``units`` and the accepted value in the
+        field. ``unchanged``: nothing of this edit was applied (a typed field's commit); a
+        slider's earlier values of the same drag may have been, so its message only says
+        which value the field keeps."""
+        design = self.session.design
+        getter = shown or next((g for h, g in self._bindings if h is handle), None)
+        kept = getter(design) if getter is not None else None
+        kept_text = kept if isinstance(kept, str) else (
+            format_number(kept) if isinstance(kept, int | float) else "as it was")
+        self.session.show_refusal(
+            field_refusal(exc, units, typed, design),
+            title=f"{units.label}: {one_line(typed.strip(), limit=40) or '(empty)'} refused",
+            outcome=(f"the design is unchanged, {units.label} stays {kept_text}" if unchanged
+                     else f"{units.label} stays {kept_text}"))
+        if kept is not None:
+            with self.session.syncing_widgets():
+                handle.value = kept
+
+    def _number_entry(self, units: FieldUnits, value: Callable[[Design], float],
+                      change: Callable[[Design, float], Design], *, hint: str) -> Any:
+        """A typed number field (text in a form): applies on commit, see :mod:`entries`."""
+
+        def shown(d: Design) -> str:
+            return format_number(value(d))
+
+        def apply(handle: Any, text: str) -> None:
+            try:
+                number = parse_number(text, label=units.label, key=units.key)
+            except DesignError as exc:
+                self._refuse_field(units, handle, text, exc, shown)
+                return
+            self._set_field(units, handle, number, text, change, shown=shown, skip=False)
+
+        return self._typed(units, shown, apply, hint=hint)
+
+    def _list_entry(self, label: str, field: str, shown: Callable[[Design], str], *,
+                    hint: str) -> Any:
+        """A typed per-rotor list field (comma-separated), committed like a number field."""
+        units = FieldUnits(label, f"airframe.{field}")
+
+        def apply(handle: Any, text: str) -> None:
+            n = self.session.design.airframe.rotor_count
+            try:
+                values = _parse_list(text, units.key or "", n,
+                                     kind="sign" if field == "spin" else "float")
+            except DesignError as exc:
+                self._refuse_field(units, handle, text, exc, shown)
+                return
+            self._set_field(units, handle, values, text,
+                            lambda d, v: with_changes(d, "airframe", **{field: v}), shown=shown,
+                            skip=False)
+
+        return self._typed(units, shown, apply, hint=hint)
+
+    def _typed(self, units: FieldUnits, shown: Callable[[Design], str],
+               apply: Callable[[Any, str], None], *, hint: str) -> Any:
+        gui = self.session.gui
+        with gui.add_form(None) as form:
+            handle = gui.add_text(units.label, shown(self.session.design), hint=(
+                f"{hint}. Applies on Enter, when you use another control or "
+                f"{IDLE_COMMIT_S:g} s after the last key"))
+        entry = self.entries.add(Entry(handle=handle, units=units, shown=shown,
+                                       apply=lambda text: apply(handle, text)))
+        handle.on_update(self.session.guarded(
+            lambda event: self.entries.typed(entry, str(event.target.value))))
+        form.on_submit(self.session.guarded(lambda _event: self.entries.commit(entry)))
+        self._bindings.append((handle, shown))
+        return handle
 
     def build(self) -> None:
         """Create the widgets for the session's current design."""
@@ -113,12 +249,15 @@ class Controls:
                        self._set_orientation)
             self.tilt = gui.add_slider("Tilt β (°)", 0.0, 89.5, 0.5, a.tilt_deg,
                                        hint="Design tilt β of every rotor (Eq 3.21)")
+            tilt_units = FieldUnits("Tilt β (°)", "airframe.tilt_deg")
             self._bind(self.tilt, lambda d: d.airframe.tilt_deg,
-                       lambda v: self._edit("airframe", self.tilt, tilt_deg=float(v)))
-            self.tilt_exact = gui.add_number("β exact (°)", a.tilt_deg, step=1e-4,
-                                             hint="Exact β; 0 ≤ β < 90")
-            self._bind(self.tilt_exact, lambda d: d.airframe.tilt_deg,
-                       lambda v: self._edit("airframe", self.tilt_exact, tilt_deg=float(v)))
+                       lambda v: self._set_field(tilt_units, self.tilt, v, format_number(v),
+                                                 lambda d, x: with_changes(
+                                                     d, "airframe", tilt_deg=x)))
+            self.tilt_exact = self._number_entry(
+                FieldUnits("β exact (°)", "airframe.tilt_deg"), lambda d: d.airframe.tilt_deg,
+                lambda d, x: with_changes(d, "airframe", tilt_deg=x),
+                hint="Exact β; 0 ≤ β < 90")
             self.alpha_sign = gui.add_dropdown(
                 "α sign s_α", tuple(ALPHA_OPTIONS.values()),
                 initial_value=ALPHA_OPTIONS[a.alpha_sign],
@@ -134,65 +273,63 @@ class Controls:
             self._bind(self.spin_q1, lambda d: SPIN_OPTIONS[d.airframe.spin_q1],
                        lambda v: self._edit("airframe", self.spin_q1,
                                             spin_q1=_key_of(SPIN_OPTIONS, v)))
-            self.span = gui.add_number("Cross-span L (m)", a.cross_span_m, step=1e-4,
-                                       hint="Rotor-to-opposite-rotor distance L_i (Eq 2.4)")
-            self._bind(self.span, lambda d: d.airframe.cross_span_m,
-                       lambda v: self._edit("airframe", self.span, cross_span_m=float(v)))
-            self.comparator = gui.add_number(
-                "Comparator L_j (m)", a.comparator_span_m, step=1e-4,
+            self.span = self._number_entry(
+                FieldUnits("Cross-span L (m)", "airframe.cross_span_m"),
+                lambda d: d.airframe.cross_span_m,
+                lambda d, x: with_changes(d, "airframe", cross_span_m=x),
+                hint="Rotor-to-opposite-rotor distance L_i (Eq 2.4)")
+            self.comparator = self._number_entry(
+                FieldUnits("Comparator L_j (m)", "airframe.comparator_span_m"),
+                lambda d: d.airframe.comparator_span_m,
+                lambda d, x: with_changes(d, "airframe", comparator_span_m=x),
                 hint="Span of the parallel airframe the efficiencies compare with (Eq 4.16)")
-            self._bind(self.comparator, lambda d: d.airframe.comparator_span_m,
-                       lambda v: self._edit("airframe", self.comparator,
-                                            comparator_span_m=float(v)))
-            self.per_rotor_alpha = gui.add_text(
-                "α_i (°)", _format_list(np.degrees(rotor_geometry(d).alpha_rad)),
+            self.per_rotor_alpha = self._list_entry(
+                "α_i (°)", "alpha_deg",
+                lambda d: _format_list(np.degrees(rotor_geometry(d).alpha_rad)),
                 hint="Per-rotor α_i, comma-separated (classes other than S1)")
-            self._bind(self.per_rotor_alpha,
-                       lambda d: _format_list(np.degrees(rotor_geometry(d).alpha_rad)),
-                       lambda v: self._set_per_rotor("alpha_deg", self.per_rotor_alpha, v))
-            self.per_rotor_beta = gui.add_text(
-                "β_i (°)", _format_list(np.degrees(rotor_geometry(d).beta_rad)),
+            self.per_rotor_beta = self._list_entry(
+                "β_i (°)", "beta_deg",
+                lambda d: _format_list(np.degrees(rotor_geometry(d).beta_rad)),
                 hint="Per-rotor β_i, comma-separated (classes other than S1)")
-            self._bind(self.per_rotor_beta,
-                       lambda d: _format_list(np.degrees(rotor_geometry(d).beta_rad)),
-                       lambda v: self._set_per_rotor("beta_deg", self.per_rotor_beta, v))
-            self.per_rotor_spin = gui.add_text(
-                "Spins q_i", _format_list(rotor_geometry(d).spin, "{:+.0f}"),
+            self.per_rotor_spin = self._list_entry(
+                "Spins q_i", "spin", lambda d: _format_list(rotor_geometry(d).spin, "{:+.0f}"),
                 hint="Per-rotor spin, comma-separated: −1 CCW, +1 CW (classes other than S1)")
-            self._bind(self.per_rotor_spin,
-                       lambda d: _format_list(rotor_geometry(d).spin, "{:+.0f}"),
-                       lambda v: self._set_per_rotor("spin", self.per_rotor_spin, v))
         with gui.add_folder("Rotor and body"):
-            r = d.rotor
-            self.thrust = gui.add_number("b (µN·s²/rad²)", _sig(r.thrust_coeff * 1e6),
-                                         step=1e-4, hint="Thrust = b·ω² (Eq 2.1)")
-            self._bind(self.thrust, lambda d: _sig(d.rotor.thrust_coeff * 1e6), self._set_b)
-            self.drag_ratio = gui.add_number("d/b (mm)", _sig(d.drag_to_thrust_m * 1e3),
-                                             step=1e-4, hint="Drag torque = d·ω²; d/b in mm")
-            self._bind(self.drag_ratio, lambda d: _sig(d.drag_to_thrust_m * 1e3),
-                       self._set_drag_ratio)
-            self.max_speed = gui.add_number("ω_max (rad/s)", r.max_speed_rad_s, step=0.1,
-                                            hint="Rotor speed limit 0 ≤ ω ≤ ω_max (Eq 6.1)")
-            self._bind(self.max_speed, lambda d: d.rotor.max_speed_rad_s,
-                       lambda v: self._edit("rotor", self.max_speed, max_speed_rad_s=float(v)))
-            self.mass = gui.add_number("Mass m (kg)", d.body.mass_kg, step=1e-3,
-                                       hint="m* of the body without the arm (seed: 3.188 kg)")
-            self._bind(self.mass, lambda d: d.body.mass_kg,
-                       lambda v: self._edit("body", self.mass, mass_kg=float(v)))
+            self.thrust = self._number_entry(
+                FieldUnits("b (µN·s²/rad²)", "rotor.thrust_coeff", derived=("rotor.drag_coeff",),
+                           allowed=lambda _d: range_in_units(*THRUST_COEFF_RANGE, scale=1e-6,
+                                                             unit="µN·s²/rad²")),
+                lambda d: _sig(d.rotor.thrust_coeff * 1e6), _change_b,
+                hint="Thrust = b·ω² (Eq 2.1); d/b is kept")
+            self.drag_ratio = self._number_entry(
+                FieldUnits("d/b (mm)", "rotor.drag_coeff",
+                           allowed=lambda _d: range_in_units(*DRAG_TO_THRUST_RANGE_M, scale=1e-3,
+                                                             unit="mm")),
+                lambda d: _sig(d.drag_to_thrust_m * 1e3), _change_drag_ratio,
+                hint="Drag torque = d·ω²; d/b in mm")
+            self.max_speed = self._number_entry(
+                FieldUnits("ω_max (rad/s)", "rotor.max_speed_rad_s"),
+                lambda d: d.rotor.max_speed_rad_s,
+                lambda d, x: with_changes(d, "rotor", max_speed_rad_s=x),
+                hint="Rotor speed limit 0 ≤ ω ≤ ω_max (Eq 6.1)")
+            self.mass = self._number_entry(
+                FieldUnits("Mass m (kg)", "body.mass_kg"), lambda d: d.body.mass_kg,
+                lambda d, x: with_changes(d, "body", mass_kg=x),
+                hint="m* of the body without the arm (seed: 3.188 kg)")
         with gui.add_folder("Design file"):
             self.preset = gui.add_dropdown("Load preset", (NO_PRESET, *preset_names()),
                                            initial_value=NO_PRESET)
-            self.preset.on_update(self.session.guarded(self._load_preset))
+            self.preset.on_update(self._leaving(self._load_preset))
             self.undo_button = gui.add_button("Undo last change", icon="arrow-back-up")
-            self.undo_button.on_click(self.session.guarded(lambda _e: self.session.undo()))
+            self.undo_button.on_click(self._leaving(lambda _e: self.session.undo()))
             self.reset_button = gui.add_button("Reset to start design", icon="restore")
-            self.reset_button.on_click(self.session.guarded(lambda _e: self.session.reset()))
+            self.reset_button.on_click(self._leaving(lambda _e: self.session.reset()))
             self.upload = gui.add_upload_button("Upload design (.toml)", icon="upload",
                                                 mime_type=".toml,text/plain,application/toml")
             self.upload.on_upload(self.session.guarded(self._upload))
             self.upload_guard = UploadGuard(s, self.upload)
             self.download = gui.add_button("Download design (.toml)", icon="download")
-            self.download.on_click(self.session.guarded(self._download))
+            self.download.on_click(self._leaving(self._download))
         self.downloads = Downloads(s)
         self.downloads.build()
         self._set_visibility(d)
@@ -203,10 +340,11 @@ class Controls:
         """Show ``design`` in every widget except ``skip`` (the one being edited)."""
         with self.session.syncing_widgets():
             for handle, getter in self._bindings:
-                if handle is skip:
-                    continue
+                if handle is skip or self.entries.typing_in(handle):
+                    continue  # never overwrite the text the user is typing
                 value = getter(design)
                 if handle.value != value:
+                    self.entries.discard(handle)  # typed text no longer shown is never applied
                     handle.value = value
             self._set_visibility(design)
 
@@ -226,7 +364,8 @@ class Controls:
             return with_changes(d, "airframe", rotor_count=n, alpha_deg=None, beta_deg=None,
                                 spin=None)
 
-        self.session.propose(change, source=self.rotor_count, key="airframe.rotor_count")
+        self.session.propose(change, source=self.rotor_count, key="airframe.rotor_count",
+                             on_refusal=self._restoring(self.rotor_count))
 
     def _set_orientation(self, value: str) -> None:
         def change(d: Design) -> Design:
@@ -235,30 +374,8 @@ class Controls:
                                     beta_deg=None, spin=None)
             return with_changes(d, "airframe", orientation_class=value)
 
-        self.session.propose(change, source=self.orientation, key="airframe.orientation_class")
-
-    def _set_per_rotor(self, field: str, handle: Any, text: str) -> None:
-        n = self.session.design.airframe.rotor_count
-        values = _parse_list(text, f"airframe.{field}", n,
-                             kind="sign" if field == "spin" else "float")
-        self.session.edit("airframe", source=handle, **{field: values})
-
-    def _set_b(self, value: float) -> None:
-        b = _sig(float(value) * 1e-6)
-
-        def change(d: Design) -> Design:
-            ratio = d.drag_to_thrust_m
-            return with_changes(d, "rotor", thrust_coeff=b, drag_coeff=_sig(b * ratio))
-
-        self.session.propose(change, source=self.thrust, key="rotor.thrust_coeff")
-
-    def _set_drag_ratio(self, value: float) -> None:
-        ratio_m = float(value) * 1e-3
-
-        def change(d: Design) -> Design:
-            return with_changes(d, "rotor", drag_coeff=_sig(d.rotor.thrust_coeff * ratio_m))
-
-        self.session.propose(change, source=self.drag_ratio, key="rotor.drag_coeff")
+        self.session.propose(change, source=self.orientation, key="airframe.orientation_class",
+                             on_refusal=self._restoring(self.orientation))
 
     # -- file actions --------------------------------------------------------------------
 
@@ -299,7 +416,20 @@ class Controls:
     def _download(self, _event: Any) -> None:
         design = self.session.design
         self.session.client.send_file_download(
-            f"{design.name}.toml", dumps(design).encode("utf-8"), save_immediately=True)
+            design_file_name(design), dumps(design).encode("utf-8"), save_immediately=True)
+
+
+def _change_b(design: Design, b_micro: float) -> Design:
+    """``design`` with b = ``b_micro`` µN·s²/rad², keeping d/b (d follows b)."""
+    b = _sig(b_micro * 1e-6)
+    return with_changes(design, "rotor", thrust_coeff=b,
+                        drag_coeff=_sig(b * design.drag_to_thrust_m))
+
+
+def _change_drag_ratio(design: Design, ratio_mm: float) -> Design:
+    """``design`` with d/b = ``ratio_mm`` mm (b kept)."""
+    return with_changes(design, "rotor",
+                        drag_coeff=_sig(design.rotor.thrust_coeff * ratio_mm * 1e-3))
 
 
 def _key_of(options: dict[int, str], label: str) -> int:

@@ -35,7 +35,7 @@ def zip_files(files: Mapping[str, bytes]) -> bytes:
 
 def download_payload(design: Any, fmt: str) -> tuple[str, bytes]:
     """``(file name, bytes)`` to download for export format ``fmt`` of ``design``."""
-    from studio.exports.bundle import bundle_name, export_files, slugify
+    from studio.exports.bundle import bundle_name, export_files
 
     result = export_files(design, fmt)
     files = dict(result.files)
@@ -43,10 +43,32 @@ def download_payload(design: Any, fmt: str) -> tuple[str, bytes]:
         raise RuntimeError(f"export format {fmt!r} produced no files")
     if len(files) == 1:
         path, content = next(iter(files.items()))
-        base = path.rsplit("/", 1)[-1]
-        slug = slugify(design.name)
-        return (base if base.startswith(slug) else f"{slug}-{fmt}-{base}"), content
+        return single_file_name(design, fmt, path.rsplit("/", 1)[-1]), content
     return f"{bundle_name(design)}-{fmt}.zip", zip_files(files)
+
+
+def single_file_name(design: Any, fmt: str, base: str) -> str:
+    """Download name of the one file ``base`` of format ``fmt``: always starts with
+    ``<slug>-<short hash>`` (the CLI's bundle folder name), like every other download.
+
+    ``prototype.fmu`` → ``prototype-8be8c6ee.fmu``; ``airframe.params`` (px4) →
+    ``prototype-8be8c6ee-px4-airframe.params``.
+    """
+    from studio.exports.bundle import bundle_name, slugify
+
+    slug = slugify(design.name)
+    prefix = bundle_name(design)
+    rest = base[len(slug):]
+    if base.startswith(slug) and rest[:1] in (".", "-"):
+        return prefix + rest
+    return f"{prefix}-{fmt}-{base}"
+
+
+def design_file_name(design: Any) -> str:
+    """Download name of the design file: ``<slug>-<short hash>.toml``."""
+    from studio.exports.bundle import bundle_name
+
+    return f"{bundle_name(design)}.toml"
 
 
 class Downloads:

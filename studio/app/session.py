@@ -282,12 +282,18 @@ class Session:
         with handle:
             yield handle
 
-    def show_refusal(self, exc: DesignError, *, title: str = "Change refused") -> None:
-        """Show why a change was refused (each problem: field, value, what is allowed)."""
+    def show_refusal(self, exc: DesignError, *, title: str = "Change refused",
+                     outcome: str = "the design is unchanged") -> None:
+        """Show why a change was refused (each problem: field, value, what is allowed).
+
+        ``outcome`` says what the design is now (a field's refusal names the value the
+        field keeps). Values are rendered by :func:`studio.design.render.render_value`
+        (through :class:`~studio.design.Problem`), never as Python reprs.
+        """
         lines = "".join(f"<li><code>{html.escape(str(p))}</code></li>" for p in exc.problems)
         self.show_message(
             "refusal",
-            f"<b>{html.escape(title)}</b> — the design is unchanged:"
+            f"<b>{html.escape(title)}</b> — {html.escape(outcome)}:"
             f"<ul style='margin:0.2em 0'>{lines}</ul>",
             kind="error", raw=True,
         )

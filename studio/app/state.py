@@ -14,12 +14,20 @@ No viser here, so the logic is unit-tested without a browser.
   slot, so during a fast slider drag the stale intermediate designs are dropped
   and the last one is always shown.
 - Undo restores the accepted design before the last change. Consecutive edits of
-  the same control within ``merge_window_s`` (a slider drag, typing digits into a
-  number entry) count as one change.
+  the same control within ``merge_window_s`` (a slider drag, keys typed into the
+  slider's own number box) count as one change; typed fields commit whole values
+  and never merge (:mod:`studio.app.entries`).
+- An edit made with a control (a ``key`` is given) renames the design when it
+  still carries the name it was loaded with: ``prototype`` becomes
+  ``prototype-edited`` (:func:`edited_name`), so the status line, the simulation
+  verdict and every export name say it is no longer the preset. Editing back to
+  exactly the start design gives back its name; loads, uploads and reset keep the
+  loaded name.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 import traceback
@@ -28,6 +36,34 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from studio.design import Design
+from studio.design.limits import NAME_MAX_CHARS
+
+EDITED_SUFFIX = "-edited"
+"""Appended to the name of a loaded design once a control has changed it."""
+
+
+def edited_name(name: str) -> str:
+    """``name`` marked as edited (``prototype`` → ``prototype-edited``), at most
+    :data:`~studio.design.limits.NAME_MAX_CHARS` characters (the base is cut to fit);
+    a name already marked is returned unchanged."""
+    if name.endswith(EDITED_SUFFIX):
+        return name
+    base = name[:NAME_MAX_CHARS - len(EDITED_SUFFIX)].rstrip(" ")
+    return base + EDITED_SUFFIX
+
+
+def name_after_edit(new: Design, current: Design, initial: Design) -> Design:
+    """``new`` (made from ``current`` by a control) with the name it should carry: the
+    start design's name when ``new`` is the start design again, else an edited name when
+    the control left the name alone."""
+    if new.name != current.name:  # the edit named the design itself
+        return new
+    if new.name != initial.name and dataclasses.replace(new, name=initial.name) == initial:
+        return dataclasses.replace(new, name=initial.name)
+    if new == initial:
+        return new
+    renamed = edited_name(new.name)
+    return new if renamed == new.name else dataclasses.replace(new, name=renamed)
 
 Render = Callable[[Design, Design | None], None]
 """``render(design, previous)``: show ``design`` (``previous`` = what was shown)."""
@@ -133,11 +169,15 @@ class DesignState:
         Returns ``False`` when the result equals the current design. A
         :class:`~studio.design.DesignError` raised while building it, or by the
         ``accept`` check, propagates and leaves everything unchanged (design,
-        undo stack, what is drawn). ``key`` names the control for undo merging.
+        undo stack, what is drawn). ``key`` names the control for undo merging; a
+        change with a ``key`` is a control edit and renames the design
+        (:func:`name_after_edit`).
         """
         with self._cond:
             current = self._design
             new = change(current) if callable(change) else change
+            if key is not None and new != current:
+                new = name_after_edit(new, current, self.initial)
             if new == current:
                 return False
             if self._accept is not None:

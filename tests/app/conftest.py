@@ -109,3 +109,11 @@ def first_page(browser: Any, studio: Any) -> Iterator[StudioPage]:
     page = open_studio(browser, studio.url)
     yield page
     page.page.close()
+
+
+def field_input(page: Any, label: str) -> Any:
+    """The text input of the typed design field ``label`` (viser does not link a text
+    field's <label> to its input, so ``get_by_label`` cannot find it)."""
+    return page.locator("label", has_text=label).locator(
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]"
+        "//input[contains(@class, 'mantine-TextInput-input')]")

@@ -10,9 +10,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from studio.app.downloads import design_file_name
 from studio.design import dumps, load_preset
 
-from .conftest import StudioPage, open_studio
+from .conftest import StudioPage, field_input, open_studio
 
 pytestmark = pytest.mark.browser
 
@@ -53,8 +54,9 @@ def test_page_loads_without_console_errors(first_page: StudioPage, studio: Any) 
 
 def test_controls_exist(first_page: StudioPage) -> None:
     page = first_page.page
-    for label in CONTROL_LABELS:
-        assert page.get_by_label(label, exact=True).count() >= 1, label
+    for label in CONTROL_LABELS:  # typed fields are text inputs (see field_input)
+        assert page.get_by_label(label, exact=True).count() + field_input(page, label).count() \
+            >= 1, label
     assert page.get_by_text("Tilt β (°)", exact=True).count() >= 1
     for name in BUTTONS:
         assert page.get_by_role("button", name=name).count() == 1, name
@@ -71,7 +73,7 @@ def test_beta_entry_changes_scene_and_readouts(first_page: StudioPage, studio: A
     before_pixels = first_page.canvas_pixels()
     before_forces = page.locator("#studio-forces").inner_text()
     before_hash = first_page.status()["hash"]
-    page.get_by_label("β exact (°)", exact=True).fill("40")
+    field_input(page, "β exact (°)").fill("40")
     first_page.wait_for_hash_change(before_hash)
     assert session.design.airframe.tilt_deg == 40.0
     assert session.state.wait_shown(timeout=20)
@@ -91,7 +93,7 @@ def test_invalid_entry_is_refused_with_a_message(first_page: StudioPage, studio:
     session = session_of(studio)
     design = session.design
     before_hash = first_page.status()["hash"]
-    page.get_by_label("β exact (°)", exact=True).fill("95")
+    field_input(page, "β exact (°)").fill("95")
     message = page.locator(".studio-message", has_text="airframe.tilt_deg")
     message.wait_for(timeout=20_000)
     text = message.inner_text()
@@ -99,7 +101,7 @@ def test_invalid_entry_is_refused_with_a_message(first_page: StudioPage, studio:
     assert session.design == design
     assert session.state.wait_shown(timeout=20)
     assert first_page.status()["hash"] == before_hash
-    page.get_by_label("Mass m (kg)", exact=True).fill("-2")
+    field_input(page, "Mass m (kg)").fill("-2")
     page.locator(".studio-message", has_text="body.mass_kg").wait_for(timeout=20_000)
     assert session.design == design
 
@@ -110,7 +112,7 @@ def test_undo_returns_to_the_design_before_the_change(first_page: StudioPage,
     design = session.design
     before_hash = first_page.status()["hash"]
     span = "0.83" if design.airframe.cross_span_m == 0.81 else "0.81"
-    first_page.page.get_by_label("Cross-span L (m)", exact=True).fill(span)
+    field_input(first_page.page, "Cross-span L (m)").fill(span)
     changed_hash = first_page.wait_for_hash_change(before_hash)
     assert session.design.airframe.cross_span_m == float(span)
     first_page.page.get_by_role("button", name="Undo last change").click()
@@ -146,7 +148,7 @@ def test_download_is_the_design_file(first_page: StudioPage, studio: Any) -> Non
     with first_page.page.expect_download(timeout=20_000) as info:
         first_page.page.get_by_role("button", name="Download design (.toml)").click()
     download = info.value
-    assert download.suggested_filename == f"{session.design.name}.toml"
+    assert download.suggested_filename == design_file_name(session.design)  # <name>-<hash>
     with open(download.path(), encoding="utf-8") as fh:
         assert fh.read() == dumps(session.design)
 
@@ -203,11 +205,11 @@ def test_two_pages_keep_independent_designs(browser: Any, first_page: StudioPage
         assert second is not first
         assert second.design == load_preset("prototype")
         before = second_page.status()["hash"]
-        second_page.page.get_by_label("Cross-span L (m)", exact=True).fill("0.9")
+        field_input(second_page.page, "Cross-span L (m)").fill("0.9")
         second_page.wait_for_hash_change(before)
         assert second.design.airframe.cross_span_m == 0.9
         assert first.design == first_design
-        assert first_page.page.get_by_label("Cross-span L (m)", exact=True).input_value() \
+        assert field_input(first_page.page, "Cross-span L (m)").input_value() \
             != "0.9"
         assert second_page.errors == []
     finally:

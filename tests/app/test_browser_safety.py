@@ -16,7 +16,7 @@ from studio.app.server import StudioServer
 from studio.app.uploads import MAX_UPLOAD_BYTES
 from studio.design import dumps, load_preset
 
-from .conftest import StudioPage, open_studio
+from .conftest import StudioPage, field_input, open_studio
 from .test_session_safety import UNDRAWABLE_TILT_DEG, FailingPanel
 
 pytestmark = pytest.mark.browser
@@ -54,7 +54,7 @@ def test_undrawable_design_keeps_page_download_and_undo(first_page: StudioPage,
     session = studio.wait_for_sessions(1)[0]
     start = session.design
     before = first_page.status()["hash"]
-    page.get_by_label("β exact (°)", exact=True).fill(f"{UNDRAWABLE_TILT_DEG:g}")
+    field_input(page, "β exact (°)").fill(f"{UNDRAWABLE_TILT_DEG:g}")
     message = page.locator(".studio-message", has_text="redraw (FailingPanel)")
     message.wait_for(timeout=20_000)
     assert "the design is unchanged" in message.inner_text()
@@ -69,7 +69,7 @@ def test_undrawable_design_keeps_page_download_and_undo(first_page: StudioPage,
     page.locator(".studio-message", has_text="Nothing to undo").wait_for(timeout=20_000)
     assert session.design == start
     # The next good value is drawn and the refusal goes away.
-    page.get_by_label("β exact (°)", exact=True).fill("34")
+    field_input(page, "β exact (°)").fill("34")
     first_page.wait_for_hash_change(before)
     assert session.design.airframe.tilt_deg == 34.0
     page.wait_for_function("() => !document.getElementById('studio-messages').innerText"
