@@ -4,7 +4,10 @@ Run: ``.venv/bin/python bench/bench_app.py [--repeats N] [--panels all|core]``
 
 Each studio runs in this process on a free loopback port; Debian's Chromium is
 driven by Playwright. A change is made the way a user makes it: the page sets
-the value of the β or L number entry and fires its ``input`` event.
+the text of the β or L typed field (a text input inside a viser form, applied on
+Enter), fires its ``input`` event, waits 60 ms (viser's client sends at most one
+message per 50 ms, so the text reaches the server first) and submits the form
+(Enter).
 
 (a) Server-side redraw time per β or L change, for n = 6 (the prototype) and
     n = 12 (dodeca-x tilted to β = 30°): derivation (``analyse``) + every
@@ -12,18 +15,20 @@ the value of the β or L number entry and fires its ``input`` event.
     breakdown. Targets: median ≤ 30 ms (n = 6), ≤ 60 ms (n = 12).
 Each measurement follows 8 uncounted warm-up changes.
 
-(b) End to end inside the page for n = 6: ``performance.now()`` at the input
-    event → the status line (written last, in the same atomic batch as every
+(b) End to end inside the page for n = 6: ``performance.now()`` at the form's
+    submit (Enter) → the status line (written last, in the same atomic batch as every
     panel) has changed → the next animation frame has been drawn. Target:
     median ≤ 120 ms.
-(b′) Coalescing: a drag in the page (40 β values asked for at 60 Hz; software
-    WebGL in headless Chromium slows the page's own event rate) and a burst of 40
+(b′) Coalescing: a drag of the β slider in the page (40 steps of 0.5° asked for
+    at 60 Hz as arrow keys on its thumb, each moving the slider like a drag does;
+    typed fields no longer redraw per keystroke; software WebGL in headless
+    Chromium slows the page's own event rate) and a burst of 40
     edits 4 ms apart straight into the session: the number of redraws (stale
     values are dropped), whether the last value is drawn and how long after the
     last input (server side).
 (c) The floor, measured the same way in the same run: a bare viser server with
-    one number input whose callback writes an HTML element (viser's round trip
-    with a trivial callback).
+    one text input in a form whose submit callback writes an HTML element
+    (viser's round trip with a trivial callback).
 
 ``--panels core`` leaves out panels registered by other packages (anything not
 in ``studio.app.panels`` itself written by the app) to show the app's own share.
@@ -33,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import statistics
 import sys
 import time
@@ -49,17 +55,32 @@ WARMUP = 8
 PAUSE_MS = 300
 """Pause between changes (ms): the page settles, as after a typed entry."""
 
-# Runs inside the page: for each value, set the number entry labelled ``label``, fire
-# ``input`` and time until element ``watch`` shows a new ``data-<attr>`` and a frame drew.
-MEASURE_JS = """
-async ({label, values, watch, attr, pause}) => {
+SEND_MS = 60
+"""Wait (ms) between a field's ``input`` event and its form's submit: viser's client
+sends at most one message per 50 ms, so the text reaches the server before the submit."""
+
+# The typed field labelled ``label``: viser does not link a text field's <label> to its
+# input (no ``htmlFor``), so the input is the one in the label's row.
+FIND_FIELD_JS = """
   const lab = [...document.querySelectorAll('label')].find(l => l.textContent === label);
-  if (!lab) throw new Error('no input labelled ' + label);
-  const input = document.getElementById(lab.htmlFor);
+  if (!lab) throw new Error('no field labelled ' + label);
+  const input = lab.closest('.mantine-Flex-root')?.querySelector('input');
+  if (!input || !input.form) throw new Error('no input in a form for ' + label);
+"""
+
+# Runs inside the page: for each value, set the text of the typed field ``label``, fire
+# ``input``, wait ``send`` ms, submit its form (Enter) and time from the submit until
+# element ``watch`` shows a new ``data-<attr>`` and a frame drew.
+MEASURE_JS = """
+async ({label, values, watch, attr, pause, send}) => {
+""" + FIND_FIELD_JS + """
   const setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
   const out = [];
   for (const v of values) {
     const old = document.getElementById(watch)?.dataset[attr];
+    setter.call(input, String(v));
+    input.dispatchEvent(new Event('input', {bubbles: true}));
+    await new Promise(r => setTimeout(r, send));
     const done = new Promise(resolve => {
       const obs = new MutationObserver(() => {
         const e = document.getElementById(watch);
@@ -71,8 +92,7 @@ async ({label, values, watch, attr, pause}) => {
       obs.observe(document.body, {childList: true, subtree: true, attributes: true});
     });
     const t0 = performance.now();
-    setter.call(input, String(v));
-    input.dispatchEvent(new Event('input', {bubbles: true}));
+    input.form.requestSubmit();
     const t1 = await Promise.race([done, new Promise(r => setTimeout(() => r(NaN), 10000))]);
     out.push(t1 - t0);
     await new Promise(r => setTimeout(r, pause));
@@ -82,21 +102,26 @@ async ({label, values, watch, attr, pause}) => {
 """
 
 
-# Runs inside the page: a fast drag — ``values`` written to the entry every ``every`` ms
-# without waiting; returns Date.now() of the last input event.
+# Runs inside the page: a fast drag of the slider labelled ``label`` — ``steps`` arrow
+# keys (one slider step each, as a drag moves it) sent to its thumb every ``every`` ms
+# without waiting; returns Date.now() of the last key, the slider's first and last value.
 DRAG_JS = """
-async ({label, values, every}) => {
+async ({label, steps, every}) => {
   const lab = [...document.querySelectorAll('label')].find(l => l.textContent === label);
-  const input = document.getElementById(lab.htmlFor);
-  const setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set;
+  if (!lab) throw new Error('no slider labelled ' + label);
+  const thumb = document.getElementById(lab.htmlFor)?.querySelector('[role=slider]');
+  if (!thumb) throw new Error('no slider thumb for ' + label);
+  thumb.focus();
+  const first = parseFloat(thumb.getAttribute('aria-valuenow'));
   let last = 0;
-  for (const v of values) {
-    setter.call(input, String(v));
-    input.dispatchEvent(new Event('input', {bubbles: true}));
+  for (let i = 0; i < steps; i++) {
+    thumb.dispatchEvent(new KeyboardEvent('keydown', {key: 'ArrowRight', code: 'ArrowRight',
+                                                      bubbles: true, cancelable: true}));
     last = Date.now();
     await new Promise(r => setTimeout(r, every));
   }
-  return last;
+  thumb.blur();
+  return {last, first, value: parseFloat(thumb.getAttribute('aria-valuenow'))};
 }
 """
 
@@ -122,14 +147,19 @@ def _values(start: float, step: float, count: int) -> list[float]:
     return [round(start + step * (i + 1), 4) for i in range(count)]
 
 
-def _drag_result(session: Any, values: list[float], renders_before: int, last_input_s: float,
-                 started_s: float) -> dict[str, Any]:
+def _drag_result(session: Any, inputs: int, last_value: float, renders_before: int,
+                 last_input_s: float, started_s: float) -> dict[str, Any]:
     shown = session.state.shown
     record = session.state.records[-1]
-    return {"inputs": len(values), "renders": session.state.renders - renders_before,
-            "rate_hz": (len(values) - 1) / max(last_input_s - started_s, 1e-9),
-            "last_applied": shown is not None and shown.airframe.tilt_deg == values[-1],
+    return {"inputs": inputs, "renders": session.state.renders - renders_before,
+            "rate_hz": (inputs - 1) / max(last_input_s - started_s, 1e-9),
+            "last_applied": shown is not None and shown.airframe.tilt_deg == last_value,
             "lag_ms": 1000 * (record.finished - last_input_s)}
+
+
+def _measure(page: Any, label: str, values: list[float], watch: str, attr: str) -> list[float]:
+    return page.evaluate(MEASURE_JS, {"label": label, "values": values, "watch": watch,
+                                      "attr": attr, "pause": PAUSE_MS, "send": SEND_MS})
 
 
 def studio_run(browser: Any, design: Any, repeats: int, panels: Any) -> dict[str, Any]:
@@ -140,32 +170,31 @@ def studio_run(browser: Any, design: Any, repeats: int, panels: Any) -> dict[str
         page = _open(browser, server.url, "#studio-status:not([data-seq='0'])")
         session = server.wait_for_sessions(1)[0]
         # Warm-up (not counted): the first redraws compile shaders and fill caches.
-        page.evaluate(MEASURE_JS, {"label": "β exact (°)", "values": _values(
-            design.airframe.tilt_deg, -0.21, WARMUP), "watch": "studio-status", "attr": "hash",
-            "pause": PAUSE_MS})
+        _measure(page, "β exact (°)", _values(design.airframe.tilt_deg, -0.21, WARMUP),
+                 "studio-status", "hash")
         session.state.wait_shown(timeout=20)
         for label, key, start, step in (("β exact (°)", "beta", design.airframe.tilt_deg, 0.37),
                                         ("Cross-span L (m)", "L", design.airframe.cross_span_m,
                                          0.0031)):
             first = len(session.timings)
-            e2e = page.evaluate(MEASURE_JS, {"label": label, "values": _values(start, step,
-                                                                               repeats),
-                                             "watch": "studio-status", "attr": "hash",
-                                             "pause": PAUSE_MS})
+            e2e = _measure(page, label, _values(start, step, repeats), "studio-status", "hash")
             session.state.wait_shown(timeout=20)
             timings = list(session.timings)[first:]
             out[key] = {"server_ms": _median([1000 * t["total"] for t in timings]),
                         "parts_ms": {k: _median([1000 * t.get(k, 0.0) for t in timings])
                                      for k in timings[0]} if timings else {},
                         "e2e_ms": _median(e2e), "count": len(timings)}
-        # A fast drag in the page: 40 values asked for at 60 Hz.
-        values = _values(design.airframe.tilt_deg, 0.25, 40)
+        # A fast drag of the β slider in the page: 40 steps asked for at 60 Hz.
+        steps = 40
         renders = session.state.renders
         t0 = time.time()
-        last_input_ms = page.evaluate(DRAG_JS, {"label": "β exact (°)", "values": values,
-                                                "every": 16})
+        drag = page.evaluate(DRAG_JS, {"label": "Tilt β (°)", "steps": steps, "every": 16})
         session.state.wait_shown(timeout=20)
-        out["drag"] = _drag_result(session, values, renders, last_input_ms / 1000, t0)
+        time.sleep(0.5)  # a value still in viser's 50 ms send window
+        session.state.wait_shown(timeout=20)
+        out["drag"] = _drag_result(session, steps, drag["value"], renders, drag["last"] / 1000,
+                                   t0)
+        out["drag"]["span_deg"] = (drag["first"], drag["value"])
         # A burst straight into the session (faster than any redraw): 40 edits, 4 ms apart.
         values = _values(design.airframe.tilt_deg + 10, 0.25, 40)
         renders = session.state.renders
@@ -175,7 +204,7 @@ def studio_run(browser: Any, design: Any, repeats: int, panels: Any) -> dict[str
             time.sleep(0.004)
         last = time.time()
         session.state.wait_shown(timeout=20)
-        out["burst"] = _drag_result(session, values, renders, last, t0)
+        out["burst"] = _drag_result(session, len(values), values[-1], renders, last, t0)
         page.close()
     return out
 
@@ -188,20 +217,19 @@ def floor_run(browser: Any, repeats: int) -> float:
 
     @server.on_client_connect
     def _(client: viser.ClientHandle) -> None:
-        number = client.gui.add_number("ping", 0.0, step=0.001)
+        with client.gui.add_form(None) as form:
+            text = client.gui.add_text("ping", "0")
         echo = client.gui.add_html("<span id='echo' data-v='0'>0</span>")
 
-        @number.on_update
+        @form.on_submit
         def _(event: Any) -> None:
-            echo.content = f"<span id='echo' data-v='{number.value}'>{number.value}</span>"
+            echo.content = f"<span id='echo' data-v='{text.value}'>{text.value}</span>"
             client.flush()
 
     try:
         page = _open(browser, f"http://127.0.0.1:{server.get_port()}", "#echo")
-        page.evaluate(MEASURE_JS, {"label": "ping", "values": _values(-100.0, 1.0, WARMUP),
-                                   "watch": "echo", "attr": "v", "pause": PAUSE_MS})
-        e2e = page.evaluate(MEASURE_JS, {"label": "ping", "values": _values(0.0, 1.0, repeats),
-                                         "watch": "echo", "attr": "v", "pause": PAUSE_MS})
+        _measure(page, "ping", _values(-100.0, 1.0, WARMUP), "echo", "v")
+        e2e = _measure(page, "ping", _values(0.0, 1.0, repeats), "echo", "v")
         page.close()
     finally:
         with contextlib.redirect_stdout(sys.stderr):
@@ -228,6 +256,7 @@ def main() -> int:
     panels = load_panels(names)
     hexa = load("prototype")
     dodeca = with_changes(load("dodeca-x"), "airframe", tilt_deg=30.0)
+    load_before = os.getloadavg()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         floor_before = floor_run(browser, args.repeats)
@@ -236,8 +265,11 @@ def main() -> int:
         floor_after = floor_run(browser, args.repeats)
         browser.close()
     floor = _median([floor_before, floor_after])
+    load_after = os.getloadavg()
     print(f"studio app benchmark ({args.repeats} changes each; panels: "
           f"{', '.join(n.split(':')[1] for n in names)})")
+    print(f"load average (1/5/15 min) {' / '.join(f'{x:.2f}' for x in load_before)} before, "
+          f"{' / '.join(f'{x:.2f}' for x in load_after)} after ({os.cpu_count()} cores)")
     print(f"{'':24s}{'server ms':>11s}{'target':>8s}{'end-to-end ms':>15s}")
     for n, res, target in ((6, r6, 30), (12, r12, 60)):
         for key in ("beta", "L"):
@@ -245,9 +277,12 @@ def main() -> int:
             e2e = f"{r['e2e_ms']:15.1f}"
             print(f"n = {n:2d}, change of {key:5s}  {r['server_ms']:9.1f}{target:8d}{e2e}")
     for n, res in ((6, r6), (12, r12)):
-        for kind, what in (("drag", "page drag"), ("burst", "server burst")):
+        for kind, what in (("drag", "slider drag"), ("burst", "server burst")):
             d = res[kind]
-            print(f"{what:12s} n = {n:2d}: {d['inputs']} β values at {d['rate_hz']:.0f} Hz -> "
+            span = (f" (β {d['span_deg'][0]:g}° → {d['span_deg'][1]:g}°)"
+                    if "span_deg" in d else "")
+            unit = "β slider steps" if kind == "drag" else "β values"
+            print(f"{what:12s} n = {n:2d}: {d['inputs']} {unit} at {d['rate_hz']:.0f} Hz{span} -> "
                   f"{d['renders']} redraws; last value "
                   f"{'drawn' if d['last_applied'] else 'NOT drawn'} {d['lag_ms']:.0f} ms "
                   "after the last input")
