@@ -23,6 +23,7 @@ import viser
 
 from studio.app.access import TOKEN_QUERY, token_required
 from studio.app.panels import Panel
+from studio.app.presentation import set_presentation
 from studio.app.session import CAMERA_LOOK_AT, CAMERA_POSITION, Session
 from studio.design import Design
 
@@ -95,10 +96,13 @@ class StudioServer:
         panels: list[type[Panel]] | None = None,
         merge_window_s: float = 0.8,
         token: str | None = None,
+        presentation: bool = False,
     ) -> None:
         check_port(host, port)
         self.design = design
         """The design every new tab starts with."""
+        self.presentation = presentation
+        """Whether every new tab opens in presentation mode (:mod:`studio.app.presentation`)."""
         self.token = token
         """Access token every HTTP request and websocket must show (``None``: open)."""
         self._panels = panels
@@ -156,6 +160,8 @@ class StudioServer:
             return
         with self._lock:
             self.sessions[client.client_id] = session
+        if self.presentation:
+            set_presentation(session, True)
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
@@ -205,15 +211,17 @@ class StudioServer:
 
 
 def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080,
-          token: str | None = None) -> None:
+          token: str | None = None, presentation: bool = False) -> None:
     """Serve the studio on ``host:port`` until interrupted (Ctrl-C).
 
     ``token``: the shared secret every client must show (``None``: none; callers
     serving a non-loopback address must pass one — ``studio serve`` does).
+    ``presentation``: every tab opens in presentation mode (``studio serve --present``).
     """
     if not is_loopback(host) and token is None:
         raise ValueError(f"serving on {host} (not a loopback address) needs an access token")
-    server = StudioServer(design, host=host, port=port, token=token)
+    server = StudioServer(design, host=host, port=port, token=token,
+                          presentation=presentation)
     local = ("" if host not in ("0.0.0.0", "::")
              else f" (on this machine: {server.url_for('127.0.0.1')})")
     if token is not None:

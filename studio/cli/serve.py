@@ -1,5 +1,5 @@
-"""``studio serve [DESIGN] [--host 127.0.0.1] [--port 8080] [--token TOKEN]``: the browser
-studio.
+"""``studio serve [DESIGN] [--host 127.0.0.1] [--port 8080] [--token TOKEN] [--present]``: the
+browser studio.
 
 On a loopback address (the default) the studio is open to this machine only and
 needs no token. Any other ``--host`` (e.g. ``0.0.0.0``) requires a shared secret:
@@ -36,6 +36,9 @@ def register(subparsers: Any) -> None:
                         help="shared secret clients must show (16-256 URL-safe characters; "
                              "default: $STUDIO_TOKEN, else random for a non-loopback --host, "
                              "none on loopback)")
+    parser.add_argument("--present", action="store_true",
+                        help="open every tab in presentation mode (large type, design controls "
+                             "collapsed, high contrast, for a projector; P toggles it)")
     parser.set_defaults(func=run)
 
 
@@ -78,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     from studio.app.server import PortBusyError, serve
 
     try:
-        serve(design, host=args.host, port=args.port, token=token)
+        serve(design, host=args.host, port=args.port, token=token, presentation=args.present)
     except PortBusyError as exc:
         print(f"studio: {exc}", file=sys.stderr)
         return 1

@@ -16,6 +16,7 @@ from studio.app.panels import PANELS
 from studio.app.panels.demonstrator import FORCE_M, DemonstratorPanel
 from studio.app.panels.learn import LearnPanel
 from studio.app.panels.share import SharePanel
+from studio.app.presentation import PresentationPanel, set_presentation
 from studio.app.server import StudioServer
 from studio.app.session import Session
 from studio.design import load_preset, with_changes
@@ -221,11 +222,15 @@ def test_presentation_mode_and_copy_link_run_page_scripts(
         session: tuple[FakeClient, Session]) -> None:
     client, sess = session
     share = _panel(sess, SharePanel)
+    style = _panel(sess, PresentationPanel).style
     share.set_presentation(True)
+    assert "<style id='studio-presentation'>" in style.content
     share.copy_link()
     share.set_presentation(False)
-    assert _wait(lambda: sum("studio-presentation" in s for s in _scripts(client)) == 2)
-    on, off = [s for s in _scripts(client) if "studio-presentation" in s]
-    assert "if (true)" in on and "font-size: 150%" in on and "if (false)" in off
+    assert "<style" not in style.content
+    set_presentation(sess, True)  # the hotkey's path: the checkbox follows
+    assert share.presentation.value is True
+    set_presentation(sess, False)
+    assert share.presentation.value is False
     assert _wait(lambda: any(design_code(sess.design) in s and "searchParams.set" in s
                              for s in _scripts(client)))

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from viser import _messages
 
+from studio.app.presentation import on_change, set_presentation
 from studio.design import Design
 from studio.design.code import design_code, design_from_code
 
@@ -29,19 +30,6 @@ LOAD_LABEL = "Load design code"
 """Label of the code entry (the page script looks for it)."""
 LOAD_BUTTON = "Load"
 """Label of the load button (the page script presses it)."""
-PRESENTATION_CSS = """
-html { font-size: 150% !important; }
-[role="tab"] { font-weight: 700 !important; color: #000 !important; }
-label, .mantine-Text-root, .mantine-Slider-markLabel, #studio-lesson-step *,
-[style*="color:#444"], [style*="color:#555"], [style*="color:#666"], [style*="color:#777"],
-[style*="color: #666"], [style*="mantine-color-dimmed"] { color: #000 !important; }
-"""
-"""Style sheet of presentation mode (rem-based sizes follow the root font size)."""
-STYLE_JS = """(() => { const id = 'studio-presentation'; let s = document.getElementById(id);
-  if (ON) { if (!s) { s = document.createElement('style'); s.id = id;
-                      document.head.appendChild(s); }
-            s.textContent = CSS; }
-  else if (s) { s.remove(); } })();"""
 LINK_JS = """(() => { const u = new URL(window.location.href); u.searchParams.set('design', CODE);
   const link = u.toString(); const el = document.getElementById('studio-design-link');
   if (el) { el.textContent = link; el.dataset.link = link; }
@@ -99,6 +87,7 @@ class SharePanel:
             self.presentation = gui.add_checkbox("Presentation mode (projector)", False)
             self.presentation.on_update(session.guarded(lambda _e: self.set_presentation(
                 bool(self.presentation.value))))
+            on_change(session, self._presentation_changed)
             self.copy = gui.add_button("Copy design link")
             self.copy.on_click(session.guarded(lambda _e: self.copy_link()))
             self.code = gui.add_html("")
@@ -116,16 +105,16 @@ class SharePanel:
     # -- actions -------------------------------------------------------------------------
 
     def set_presentation(self, on: bool) -> None:
-        """Presentation mode on or off: page style, design controls collapsed or expanded."""
+        """Presentation mode on or off (:mod:`studio.app.presentation`: style sheet, theme,
+        design controls collapsed or expanded)."""
         session = self._session
         assert session is not None
-        self._run(STYLE_JS.replace("ON", "true" if on else "false")
-                  .replace("CSS", json.dumps(PRESENTATION_CSS)))
-        if on:
-            session.gui.main_panel.minimize()
-        else:
-            session.gui.main_panel.expand()
-        session.client.flush()
+        set_presentation(session, on)
+
+    def _presentation_changed(self, on: bool) -> None:
+        """Keep the checkbox in step when the hotkey P switched presentation mode."""
+        if bool(self.presentation.value) != on:
+            self.presentation.value = on
 
     def copy_link(self) -> None:
         """Put the link of the current design on the clipboard and under the code."""
