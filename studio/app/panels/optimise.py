@@ -273,6 +273,7 @@ class OptimisePanel:
             return None
         self.job = job = OptimiseJob(data, self._session.design).start()
         self.run_button.disabled = True
+        self.load_button.disabled = True  # until the picker lists this search's designs
         self.stop_button.visible = True
         self.progress.value = 0.0
         self.progress.visible = True
@@ -298,15 +299,15 @@ class OptimisePanel:
         self.stop_button.visible = False
         self.run_button.disabled = False
         if job.result is None:
+            self.load_button.disabled = self.result is None  # the picker lists the last front
             self._status(f"Search ended: {job.error}", "#b71c1c")
             return
         res = job.result
         if not res.pareto:
+            self.load_button.disabled = self.result is None
             self._status(f"No design meets the requirements ({res.evaluated:,} evaluated). "
                          f"Hardest: {res.hardest}", "#b71c1c")
             return
-        self._status(f"{len(res.pareto)} Pareto designs of {res.evaluated:,} evaluated "
-                     f"({res.feasible:,} feasible) in {res.seconds:.1f} s", "#1b5e20")
         names = [m for m, _ in res.spec.objectives]
         self.x_axis.value = metric_label(names[0])
         self.y_axis.value = metric_label(names[1] if len(names) > 1 else (
@@ -315,9 +316,11 @@ class OptimisePanel:
         self.table.content = table_html(res, names)
         self.pick.options = [p.label for p in res.pareto]
         self.pick.value = res.pareto[0].label
-        self.load_button.disabled = False
         self._draw(res)
-        self.result = res
+        self.load_button.disabled = False  # only now (a click needs a round trip to the page)
+        self.result = res  # Load looks the picked label up here
+        self._status(f"{len(res.pareto)} Pareto designs of {res.evaluated:,} evaluated "
+                     f"({res.feasible:,} feasible) in {res.seconds:.1f} s", "#1b5e20")
 
     def _draw(self, result: Result | None = None) -> None:
         res = result or self.result
