@@ -123,6 +123,16 @@ def _rotors(geometry: RotorGeometry) -> list[dict[str, Any]]:
     ]
 
 
+def _propellers(design: Design) -> dict[str, Any]:
+    """Propeller diameter and disc overlap (:func:`studio.analysis.props.prop_overlap`)."""
+    from studio.analysis.props import prop_overlap
+
+    po = prop_overlap(design)
+    return {"diameter_m": po.diameter_m, "overlapping_pairs": [list(p) for p in po.pairs],
+            "min_clearance_m": _num(po.min_clearance_m),
+            "neighbour_distance_m": po.neighbour_distance_m, "warning": po.warning()}
+
+
 def _extras(design: Design) -> dict[str, Any]:
     """Sections contributed by optional packages (the manipulator)."""
     try:
@@ -182,6 +192,7 @@ def analysis_to_json(result: Analysis) -> dict[str, Any]:
                 "axes": ["u4/u3", "u5/u3", "u6/u3"]},
         },
         "wrench_set": result.wrench_set.to_json(),
+        "propellers": _propellers(d),
     }
     from studio.analysis.metrics import design_metrics
 

@@ -24,9 +24,10 @@ READOUTS = """\
 **What am I looking at?** *Fully actuated* means the allocation matrix A of
 Γ = A·(ω∘ω) (Eq 2.25–2.27, 3.2) has rank 6: the airframe can push and turn in every
 direction independently. The condition number is σ_max/σ_min of A — large means
-some directions are expensive. Hover speeds are the minimum-norm rotor speeds that
-hold the weight (ω² = A⁺·Γ_hover), as a share of ω_max; the maximum forward and
-lateral forces are what the rotors can add while still holding hover (0 ≤ ω ≤ ω_max).
+some directions are expensive; it is infinite (∞) when rank A < 6. Hover speeds are the
+minimum-norm rotor speeds that hold the weight (ω² = A⁺·Γ_hover), as a share of ω_max; the
+maximum forward and lateral forces are what the rotors can add while still holding hover
+(0 ≤ ω ≤ ω_max).
 The compensation spans are the cross-spans L_i that restore parallel-airframe roll
 and pitch efficiency (Eq 4.17 exact, Eq 4.18 approximate L_j/cos β).
 """

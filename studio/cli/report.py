@@ -22,6 +22,16 @@ def _fmt(x: float | None, spec: str = ".4f") -> str:
     return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
 
+def _condition(al: dict[str, Any]) -> str:
+    """``12.3``, or ``∞ (rank 4 < 6; …)`` when the report says the condition number is infinite
+    (``null`` in JSON with ``condition_number_note``)."""
+    if al["condition_number"] is not None:
+        return _fmt(al["condition_number"], ".1f")
+    span = al.get("condition_number_of_range")
+    return (f"∞ (rank {al['rank']} < 6" + (f"; the non-zero singular values span {span:.1f})"
+                                          if span is not None else ")"))
+
+
 def render_text(doc: dict[str, Any]) -> str:
     """Human-readable summary of a report document."""
     d, al, eff, cs = doc["design"], doc["allocation"], doc["efficiency"], doc["cross_span"]
@@ -30,7 +40,7 @@ def render_text(doc: dict[str, Any]) -> str:
         f"β = {d['tilt_deg']:g}°, hash {d['hash'][:8]})",
         "",
         ("FULLY ACTUATED" if al["fully_actuated"] else "NOT fully actuated")
-        + f": rank {al['rank']}, condition number {_fmt(al['condition_number'], '.1f')}"
+        + f": rank {al['rank']}, condition number {_condition(al)}"
         + (f"; cannot produce {', '.join(al['missing_axes'])} independently"
            if al["missing_axes"] else ""),
         "",
@@ -60,6 +70,9 @@ def render_text(doc: dict[str, Any]) -> str:
         + ("none (no planar force)" if fp is None else f"{fp['sides']} sides")
         + f"; attitude polytope {len(att['facets'])} facets",
     ]
+    props = doc.get("propellers") or {}
+    if props.get("warning"):
+        lines.append(f"WARNING: {props['warning']}")
     ws = doc.get("wrench_set") or {}
     hover = ws.get("hover") if isinstance(ws, dict) else None
     if isinstance(hover, dict) and "speed_fraction" in hover:

@@ -38,6 +38,11 @@ TIME_CONSTANT_RANGE_S = (1e-4, 10.0)
 """τ (s): an ideal instant motor (0.1 ms, used by tests) to a large variable-speed rotor."""
 ROTOR_INERTIA_RANGE_KG_M2 = (1e-10, 100.0)
 """J_r (kg·m²): a 0.3 g micro propeller (~2e-8) to a 20 kg, 3 m rotor (~15)."""
+PROP_DIAMETER_RANGE_M = (0.02, 10.0)
+"""Propeller diameter D (m): a 20 mm micro propeller to a 10 m heavy-lift rotor."""
+DEFAULT_PROP_DIAMETER_M = 0.3302
+"""D (m) when a design file omits ``[rotor] prop_diameter_m``: the seed prototype's 13-inch
+propellers (13 × 25.4 mm, seed §6.1)."""
 MASS_RANGE_KG = (0.01, 1000.0)
 """m* (kg): a 10 g micro-drone to a 1,000 kg heavy-lift multirotor."""
 BODY_INERTIA_RANGE_KG_M2 = (1e-8, 1e5)
@@ -118,6 +123,12 @@ class Rotor:
         kind="float", allowed=f"J_r in kg·m², {_range(*ROTOR_INERTIA_RANGE_KG_M2)}",
         low=ROTOR_INERTIA_RANGE_KG_M2[0], high=ROTOR_INERTIA_RANGE_KG_M2[1])
     """Rotor + propeller inertia J_r about its axis (kg·m²), for the gyroscopic torque."""
+    prop_diameter_m: float | None = spec_field(
+        None, kind="float", optional=True, low=PROP_DIAMETER_RANGE_M[0],
+        high=PROP_DIAMETER_RANGE_M[1],
+        allowed=f"a propeller diameter in metres {_range(*PROP_DIAMETER_RANGE_M)}, or omitted")
+    """Propeller diameter D (m), optional (``None``: :data:`DEFAULT_PROP_DIAMETER_M`). Only the
+    drawn discs and the overlap check use it (b and d carry the aerodynamics)."""
 
 
 def _spd(m: tuple[tuple[float, ...], ...]) -> bool:

@@ -145,6 +145,8 @@ def reaction_figures(fed: Any, blind: Any | None = None) -> list[Any]:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
+    from studio.scenarios.output import apply_min_span
+
     figs = []
     for title, data in (("True base reactions (pinocchio ABA; seed Fig 6.16)", fed.true_reaction),
                         ("Newton–Euler estimate, point masses (seed Fig 6.17)",
@@ -154,6 +156,8 @@ def reaction_figures(fed: Any, blind: Any | None = None) -> list[Any]:
                             subplot_titles=("Force on the body (N)", "Torque on the body (N·m)"))
         for k, axis in enumerate(AXES):
             fig.add_trace(go.Scatter(x=fed.t, y=data[:, k], name=axis), row=1 + k // 3, col=1)
+        apply_min_span(fig, [data[:, 0:3]], "N", row=1)  # float noise stays a flat line
+        apply_min_span(fig, [data[:, 3:6]], "N·m", row=2)
         fig.update_layout(title=title, height=560)
         fig.update_xaxes(title_text="t (s)", row=2, col=1)
         figs.append(fig)
@@ -162,6 +166,7 @@ def reaction_figures(fed: Any, blind: Any | None = None) -> list[Any]:
         for run, label in ((blind, "no feed-forward"), (fed, "estimate fed forward")):
             err.add_trace(go.Scatter(x=run.t, y=np.linalg.norm(run.position, axis=1),
                                      name=f"|p − p_d|, {label}"))
+        apply_min_span(err, [np.linalg.norm(r.position, axis=1) for r in (blind, fed)], "m")
         err.update_layout(title="Position error while the arm moves", xaxis_title="t (s)",
                           yaxis_title="m", height=420)
         figs.append(err)

@@ -62,6 +62,28 @@ def position_error_m(sim: SimResult) -> Vec:
     return np.linalg.norm(sim.states[:, 0:3] - sim.reference.position, axis=1)
 
 
+def final_position_error_m(sim: SimResult) -> Vec:
+    """(M,) distance to the reference's *final* position, the set point the move ends at (m).
+
+    Unlike :func:`position_error_m` (against the moving reference) this is what a settling
+    time is measured against: a vehicle that tracks a moving reference within the band from
+    t = 0 has not "settled" until it has arrived.
+    """
+    return np.linalg.norm(sim.states[:, 0:3] - sim.reference.position[-1], axis=1)
+
+
+def final_attitude_error_rad(sim: SimResult) -> Vec:
+    """(M,) rotation angle between the attitude and the reference's final attitude (rad)."""
+    dot = np.abs(sim.states[:, 6:10] @ sim.reference.quaternion[-1])
+    return 2.0 * np.arccos(np.clip(dot, -1.0, 1.0))
+
+
+def final_yaw_error_rad(sim: SimResult) -> Vec:
+    """(M,) wrapped yaw error to the reference's final yaw (rad)."""
+    d = sim.euler[:, 2] - sim.reference.euler[-1, 2]
+    return np.abs((d + np.pi) % (2 * np.pi) - np.pi)
+
+
 def tail(sim: SimResult, seconds: float = 1.0) -> NDArray[np.bool_]:
     """Mask of the samples in the last ``seconds`` of the run."""
     return sim.t >= sim.t[-1] - seconds - 1e-9

@@ -19,6 +19,9 @@ from studio.scenarios.base import (
     ScenarioResult,
     attitude_error_rad,
     check_duration,
+    final_attitude_error_rad,
+    final_position_error_m,
+    final_yaw_error_rad,
     finish,
     position_error_m,
     settle_time,
@@ -39,6 +42,15 @@ POSITION_TOL_M = 0.01
 """Steady-state position tolerance of the tracking criteria (m)."""
 ATTITUDE_TOL_RAD = math.radians(0.5)
 """Steady-state attitude tolerance of the tracking criteria (rad)."""
+SETTLE_DEFINITION = (
+    "settle times are measured against the final set point (the pose the reference ends at), "
+    "not the moving reference: the first time after which the distance to the final position "
+    f"stays within {POSITION_TOL_M * 100:g} cm (position_settle_band_m) and the rotation to the "
+    f"final attitude (yaw for a parallel design) within {math.degrees(ATTITUDE_TOL_RAD):g}° "
+    "(the *_settle_band_rad key) — the steady-state tolerances of the pass criterion; "
+    "position_tracking_settle_time_s is the first time after which the error to the moving "
+    "reference stays within the same band")
+"""How seed-6.3's settle times are defined (also in its JSON summary)."""
 FLAT_TILT_DEG = 0.5
 """A fully-actuated airframe 'stays flat' when its tilt never exceeds this (deg)."""
 SATURATION_FZ_N = 11.2
@@ -68,6 +80,7 @@ def seed_63(design: Design, *, duration_s: float = 8.0, dt_s: float = 1e-3,
 
     Fully-actuated designs track all six components (backstepping); parallel designs
     track x, y, z and yaw (cascaded; roll/pitch cannot be held off zero in hover).
+    Settle times are measured against the final set point (:data:`SETTLE_DEFINITION`).
     """
     name = "seed-6.3"
     check_duration(name, duration_s, SEED_63_T + 1.0)
@@ -85,6 +98,7 @@ def seed_63(design: Design, *, duration_s: float = 8.0, dt_s: float = 1e-3,
                   and sim.saturation_fraction == 0.0)
     met = inside and pos_err < POSITION_TOL_M and att_err < ATTITUDE_TOL_RAD
     what = "attitude" if fa else "yaw"
+    final_att = final_attitude_error_rad(sim) if fa else final_yaw_error_rad(sim)
     criterion = (f"every rotor strictly inside (0, {sim.max_speed_rad_s:g}) rad/s with no mixer "
                  f"clipping, and over the last 1 s position error < {POSITION_TOL_M} m and "
                  f"{what} error < 0.5°")
@@ -94,7 +108,15 @@ def seed_63(design: Design, *, duration_s: float = 8.0, dt_s: float = 1e-3,
         "rotors_inside_limits": inside,
         "steady_state_position_error_m": pos_err,
         f"steady_state_{what}_error_rad": att_err,
-        "position_settle_time_s": settle_time(sim.t, position_error_m(sim), POSITION_TOL_M),
+        "position_settle_time_s": (settle_time(sim.t, final_position_error_m(sim),
+                                               POSITION_TOL_M) if sim.ok else None),
+        "position_settle_band_m": POSITION_TOL_M,
+        f"{what}_settle_time_s": (settle_time(sim.t, final_att, ATTITUDE_TOL_RAD)
+                                  if sim.ok else None),
+        f"{what}_settle_band_rad": ATTITUDE_TOL_RAD,
+        "settle_time_definition": SETTLE_DEFINITION,
+        "position_tracking_settle_time_s": (
+            settle_time(sim.t, position_error_m(sim), POSITION_TOL_M) if sim.ok else None),
         "peak_rotor_speed_max_rad_s": float(sim.peak_rotor_speed_rad_s.max()),
         "steady_state_rotor_speeds_rad_s": sim.rotor_speeds[-1],
         "steady_state_wrench": sim.wrench[-1],

@@ -14,7 +14,8 @@ from __future__ import annotations
 import html
 import io
 import json
-from collections.abc import Iterator
+import math
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 import numpy as np
@@ -75,9 +76,58 @@ def plot_indices(samples: int, *, limit: int = PLOT_MAX_POINTS) -> np.ndarray:
     return idx if idx[-1] == samples - 1 else np.append(idx, samples - 1)
 
 
+MIN_SPAN: dict[str, float] = {"m": 0.01, "rad": math.radians(1.0), "rad/s": 1.0, "N": 0.1,
+                              "N·m": 0.01}
+"""Smallest y span of a chart in each unit (1 cm, 1°, 1 rad/s, 0.1 N, 0.01 N·m): a chart of
+data that varies less than this is drawn over this span, centred on the data, so
+floating-point noise (1e-15 rad) never fills a chart as if it were a motion."""
+
+
+def y_range(values: Iterable[Any], *, min_span: float) -> tuple[float, float] | None:
+    """The fixed y range of a chart of ``values`` (arrays or numbers; NaN ignored): ``None``
+    (let the chart scale itself) when the finite data spans at least ``min_span``, else the
+    ``min_span`` wide range centred on the data (``None`` when there is no finite value)."""
+    finite = [a[np.isfinite(a)] for a in (np.asarray(v, dtype=float).ravel() for v in values)]
+    data = np.concatenate(finite) if finite else np.zeros(0)
+    if data.size == 0:
+        return None
+    lo, hi = float(data.min()), float(data.max())
+    if hi - lo >= min_span:
+        return None
+    mid = 0.5 * (lo + hi)
+    return mid - 0.5 * min_span, mid + 0.5 * min_span
+
+
+def display_value(key: str, value: Any, *, digits: int = 6) -> str:
+    """A summary value in the user's words: ``passed``/``failed`` for the verdict, ``yes``/``no``
+    for other flags, ``—`` for none (no failure, not measured), numbers to ``digits``
+    significant digits, lists comma-separated."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool | np.bool_):
+        if key == "passed":
+            return "passed" if value else "failed"
+        return "yes" if value else "no"
+    if isinstance(value, float | np.floating):
+        return f"{float(value):.{digits}g}" if math.isfinite(value) else "—"
+    if isinstance(value, list | tuple | np.ndarray):
+        return ", ".join(display_value(key, v, digits=digits) for v in value)
+    if isinstance(value, dict):
+        return "; ".join(f"{k}: {display_value(k, v, digits=digits)}" for k, v in value.items())
+    return str(value)
+
+
 def summary_json(result: ScenarioResult) -> str:
     """The JSON summary (pretty-printed)."""
     return json.dumps(result.summary, indent=2, sort_keys=False) + "\n"
+
+
+def apply_min_span(fig: Any, values: list[Any], unit: str, *, row: int | None = None) -> None:
+    """Give the y axis of ``fig`` (of subplot ``row``) at least :data:`MIN_SPAN` [unit]."""
+    span = y_range(values, min_span=MIN_SPAN[unit])
+    if span is not None:
+        where = {} if row is None else {"row": row, "col": 1}
+        fig.update_yaxes(range=list(span), autorange=False, **where)
 
 
 def _figures(result: ScenarioResult) -> list[Any]:
@@ -104,6 +154,8 @@ def _figures(result: ScenarioResult) -> list[Any]:
                                   line={"color": colours[k]}), row=2, col=1)
         pose.add_trace(go.Scatter(x=t, y=ref_euler[:, k], name=f"{name} ref",
                                   line={"color": colours[k], "dash": "dot"}), row=2, col=1)
+    apply_min_span(pose, [states[:, k] for k in range(3)] + [ref_position], "m", row=1)
+    apply_min_span(pose, [euler, ref_euler], "rad", row=2)
     pose.update_layout(title="Pose and reference (seed Fig 6.12)", height=650)
     pose.update_xaxes(title_text="t (s)", row=2, col=1)
     figs.append(pose)
@@ -114,6 +166,7 @@ def _figures(result: ScenarioResult) -> list[Any]:
     for level, label in ((0.0, "0"), (sim.max_speed_rad_s, "ω_max")):
         rot.add_hline(y=level, line={"color": "black", "dash": "dash"},
                       annotation_text=label, annotation_position="top left")
+    apply_min_span(rot, [speeds, 0.0, sim.max_speed_rad_s], "rad/s")
     rot.update_layout(title="Rotor speeds with limits (seed Fig 6.13)", xaxis_title="t (s)",
                       yaxis_title="ω (rad/s)", height=420)
     figs.append(rot)
@@ -125,6 +178,8 @@ def _figures(result: ScenarioResult) -> list[Any]:
         wr.add_trace(go.Scatter(x=t, y=wrench[:, k], name=name), row=1, col=1)
     for k, name in enumerate(("Mx", "My", "Mz")):
         wr.add_trace(go.Scatter(x=t, y=wrench[:, 3 + k], name=name), row=2, col=1)
+    apply_min_span(wr, [wrench[:, 0:3]], "N", row=1)
+    apply_min_span(wr, [wrench[:, 3:6]], "N·m", row=2)
     wr.update_layout(title="Control effort: rotor wrench A·(ω∘ω) (seed Fig 6.14)", height=600)
     wr.update_xaxes(title_text="t (s)", row=2, col=1)
     figs.append(wr)
@@ -136,6 +191,7 @@ def _figures(result: ScenarioResult) -> list[Any]:
             cog.add_trace(go.Scatter(x=t, y=sim.cog_estimate[idx, k], name=f"P̂_C,{name}",
                                      line={"color": colours[k]}))
             cog.add_hline(y=truth[k], line={"color": colours[k], "dash": "dash"})
+        apply_min_span(cog, [sim.cog_estimate[idx, :3], truth], "m")
         cog.update_layout(title="CoG offset estimate vs truth (seed Fig 7.7)",
                           xaxis_title="t (s)", yaxis_title="m", height=420)
         figs.append(cog)
@@ -148,12 +204,7 @@ def _figures(result: ScenarioResult) -> list[Any]:
 def _summary_rows(summary: dict[str, Any]) -> str:
     rows = []
     for key, value in summary.items():
-        if isinstance(value, float):
-            shown = f"{value:.6g}"
-        elif isinstance(value, list):
-            shown = ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value)
-        else:
-            shown = str(value)
+        shown = display_value(key, value)
         rows.append(f"<tr><th>{html.escape(key)}</th><td>{html.escape(shown)}</td></tr>")
     return "\n".join(rows)
 

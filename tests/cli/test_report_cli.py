@@ -106,3 +106,39 @@ def test_unknown_option_exits_2(capsys) -> None:
     with pytest.raises(SystemExit) as info:
         main(["report", "prototype", "--jsn"])
     assert info.value.code == 2
+
+
+@pytest.mark.parametrize("preset", ["hexa-x", "quad-x"])
+def test_rank_deficient_condition_number_is_infinite_not_finite(capsys, preset) -> None:
+    code, out, _ = _run(capsys, "report", preset, "--json")
+    assert code == 0
+    a = json.loads(out)["allocation"]  # json.loads of strict JSON: no Infinity/NaN tokens
+    assert "Infinity" not in out and "NaN" not in out
+    assert a["rank"] == 4 and a["condition_number"] is None
+    assert a["condition_number_note"].startswith("infinite: rank A = 4 < 6")
+    assert a["condition_number_of_range"] == pytest.approx(
+        allocation(load(preset)).condition_number)
+    code, text, _ = _run(capsys, "report", preset)
+    assert "condition number ∞ (rank 4 < 6" in text
+    assert f"condition number {a['condition_number_of_range']:.1f}" not in text
+
+
+def test_full_rank_condition_number_is_finite_with_a_note(capsys) -> None:
+    code, out, _ = _run(capsys, "report", "prototype", "--json")
+    assert code == 0
+    a = json.loads(out)["allocation"]
+    assert a["condition_number"] == pytest.approx(allocation(load("prototype")).condition_number)
+    assert a["condition_number_of_range"] == a["condition_number"]
+    assert "finite" in a["condition_number_note"]
+    _, text, _ = _run(capsys, "report", "prototype")
+    assert f"condition number {a['condition_number']:.1f}\n" in text or (
+        f"condition number {a['condition_number']:.1f};" in text)
+
+
+def test_readouts_badge_shows_infinity_for_a_rank_deficient_design() -> None:
+    from studio.app.panels.readouts import badge_html
+
+    badge = badge_html(load("hexa-x"))
+    assert "condition number <b>∞ (rank 4 &lt; 6" in badge
+    assert "condition number <b>64" not in badge
+    assert "condition number <b>∞" not in badge_html(load("prototype"))

@@ -13,6 +13,7 @@ import numpy as np
 
 from studio.allocation import allocation
 from studio.analysis.compensation import cross_span_compensation
+from studio.analysis.props import prop_overlap
 from studio.analysis.summary import condition_number_text
 from studio.analysis.wrench_set import HoverMargins, hover_margins
 from studio.app import meshes, notes
@@ -40,7 +41,16 @@ def badge_html(design: Design) -> str:
         f"font-weight:600;font-size:0.85em'>{text}</span> "
         f"<span style='font-size:0.85em'>rank A = <b>{alloc.rank}</b> / 6 · condition "
         f"number <b>{cond_text}</b></span><br><span style='font-size:0.78em;color:#555'>"
-        f"{html.escape(detail)}</span></div>")
+        f"{html.escape(detail)}</span>{_overlap_html(design)}</div>")
+
+
+def _overlap_html(design: Design) -> str:
+    """A warning line when neighbouring propeller discs overlap (else nothing)."""
+    warning = prop_overlap(design).warning()
+    if warning is None:
+        return ""
+    return (f"<br><span id='studio-prop-overlap' style='font-size:0.78em;color:#b26a00'>"
+            f"⚠ {html.escape(warning)}</span>")
 
 
 def _bar(fraction: float) -> str:

@@ -35,10 +35,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from studio.app import meshes, plots
+from studio.analysis.props import prop_diameter_m
+from studio.app import meshes, plots, sim_charts
 from studio.design import Design
 from studio.geometry import rotor_geometry
 from studio.scenarios import SCENARIOS, ScenarioError, ScenarioResult, run_scenario
+from studio.scenarios.output import display_value
 
 if TYPE_CHECKING:
     from studio.app.session import Session
@@ -95,12 +97,8 @@ COMMON_KEYS = frozenset((
 """Summary keys shown in the verdict's header line or not at all (the rest go in the table)."""
 
 
-def _shown(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, list):
-        return ", ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in value)
-    return str(value)
+def _shown(key: str, value: Any) -> str:
+    return display_value(key, value, digits=4)  # passed/failed, yes/no, — for none
 
 
 def verdict_html(result: ScenarioResult, *, stale: bool = False) -> str:
@@ -110,7 +108,7 @@ def verdict_html(result: ScenarioResult, *, stale: bool = False) -> str:
     colour = "#1b5e20" if ok else "#b71c1c"
     rows = "".join(
         f"<tr><td style='color:#555;padding-right:0.6em'>{html.escape(k)}</td>"
-        f"<td>{html.escape(_shown(v))}</td></tr>"
+        f"<td>{html.escape(_shown(k, v))}</td></tr>"
         for k, v in s.items() if k not in COMMON_KEYS)
     failure = (f"<div style='color:#b71c1c'><b>{html.escape(str(s['failure']))}</b></div>"
                if s.get("failure") else "")
@@ -227,7 +225,7 @@ class PlaybackVehicle:
                 self._discs.append(scene.add_mesh_simple(
                     f"{base}/disc", disc.vertices, disc.faces,
                     color=meshes.spin_rgb(int(geo.spin[i])), opacity=0.45))
-            scale = meshes.prop_scale(design.airframe.cross_span_m, n)
+            scale = meshes.disc_scale(prop_diameter_m(design))
             for i in range(n):
                 self.rotors[i].position = geo.positions_m[i]
                 self.rotors[i].wxyz = _wxyz(geo.rotations[i])
@@ -269,6 +267,7 @@ class SimulatePanel:
         self._rotor_n = 0
         self._design_seen: Design | None = None
         self._stale = False
+        self._charts = sim_charts.ChartSet()  # empty charts until a run; the time cursor
 
     # -- build -----------------------------------------------------------------------------
 
@@ -397,10 +396,9 @@ class SimulatePanel:
         n = result.sim.rotor_speeds.shape[1]
         if n != self._rotor_n:
             self._make_rotor_plot(session, n)
-        self.position_plot.data = data["position"]
-        self.attitude_plot.data = data["attitude"]
-        self._rotor_plot.data = data["rotors"]
-        self.wrench_plot.data = data["wrench"]
+        self._charts.show([(plot, data[key], sim_charts.CHART_UNITS[key]) for plot, key in (
+            (self.position_plot, "position"), (self.attitude_plot, "attitude"),
+            (self._rotor_plot, "rotors"), (self.wrench_plot, "wrench"))], time_s=0.0)
         self._stale = self._design_seen is not None and self._design_seen != result.design
         self.verdict.content = verdict_html(result, stale=self._stale)
         sim = result.sim
@@ -447,6 +445,7 @@ class SimulatePanel:
         self._playing.clear()
         self.play_button.label = "Play"
         self._pose_at(float(self.time_slider.value))
+        self._charts.cursor(float(self.time_slider.value))
 
     def _toggle_play(self) -> None:
         if self._result is None:
@@ -475,6 +474,7 @@ class SimulatePanel:
             if now >= end:
                 now = end
             self._pose_at(now, result)
+            self._charts.cursor(now, throttle=now < end)
             self._moving_slider = True
             try:
                 self.time_slider.value = round(now, 2)
@@ -499,11 +499,13 @@ def _chart(gui: Any, names: Sequence[str], title: str, unit: str, order: float, 
     if refs:
         series += [plots.series(f"{c} ref", colours[i], dash=[5, 4], width=1.0)
                    for i, c in enumerate(names)]
-    series += list(extra)
-    return gui.add_uplot((np.array([0.0, 1.0]),) * (len(series) + 1),
-                         ({"label": "t (s)"}, *series), title=title, aspect=1.6,
-                         scales=plots.scales(), axes=({"label": "t (s)"}, {"label": unit}),
-                         order=order)
+    series += [*extra, sim_charts.cursor_series()]
+    # empty (all NaN) with a hint in the title until a run is shown (sim_charts)
+    duration = next(iter(SCENARIOS.values())).default_duration_s
+    return gui.add_uplot(sim_charts.placeholder(len(series), duration),
+                         ({"label": "t (s)"}, *series), title=sim_charts.hinted(title),
+                         aspect=1.6, scales=sim_charts.placeholder_scales(duration),
+                         axes=({"label": "t (s)"}, {"label": unit}), order=order)
 
 
 def _wxyz(rotation: Mat) -> tuple[float, float, float, float]:
