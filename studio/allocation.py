@@ -60,6 +60,14 @@ class Allocation:
         return float(nz[0] / nz[-1]) if nz.size else float("inf")
 
     @property
+    def wrench_condition_number(self) -> float:
+        """Condition number of A as a map onto the whole 6-D wrench space: σ_max/σ_min over
+        all six singular values, so ∞ whenever rank A < 6 (some wrench direction has zero
+        gain); equal to :attr:`condition_number` for a full-rank A. The number the studio
+        shows and optimises."""
+        return self.condition_number if self.fully_actuated else float("inf")
+
+    @property
     def rotor_count(self) -> int:
         """n."""
         return int(self.matrix.shape[1])

@@ -36,7 +36,8 @@ Definitions (NaN where undefined, e.g. when hover is out of reach):
 - ``hover_force_set_volume_n3`` — volume (N³) of {F : (F, τ_h) ∈ W}: the forces
   reachable with the hover torque τ_h (zero torque about the CoG); 0 when flat/empty.
 - ``eps_*`` — the ε metrics of :func:`studio.analysis.efficiency.efficiency`.
-- ``condition_number`` — σ_max/σ_min of A; ``full_actuation`` — rank A = 6 (1.0/0.0).
+- ``condition_number`` — σ_max/σ_min of A over the 6-D wrench space (∞ when rank A < 6);
+  ``full_actuation`` — rank A = 6 (1.0/0.0).
 - ``workspace_hover_feasible_fraction`` — share of the arm's sampled workspace
   (:func:`studio.manipulator.workspace.workspace`, payload at the tool) that level
   hover can hold with the minimum-norm speeds; NaN without an arm.
@@ -361,7 +362,7 @@ def design_metrics(design: Design, *, payload_kg: float | None = None) -> Metric
                                      if fp.dimension == 3 else 0.0)
     values["hover_force_set_volume_n3"] = hover_force_set_volume(alloc, w, h)
     values |= efficiency_values(design)
-    values["condition_number"] = float(alloc.condition_number)
+    values["condition_number"] = alloc.wrench_condition_number
     values["full_actuation"] = 1.0 if alloc.fully_actuated else 0.0
     values["workspace_hover_feasible_fraction"] = workspace_fraction(design, payload_kg)
     return Metrics(values={k: float(values[k]) for k in METRIC_NAMES},

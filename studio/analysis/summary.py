@@ -79,8 +79,9 @@ def condition_number(al: Allocation) -> float:
     """Condition number of A as the map from squared rotor speeds onto the 6-D wrench space:
     σ_max/σ_min over the six singular values of that map (those of A·Aᵀ, square-rooted), so
     it is **infinite whenever rank A < 6** (some wrench direction has zero gain). For a
-    full-rank A it equals :attr:`Allocation.condition_number`."""
-    return al.condition_number if al.fully_actuated else math.inf
+    full-rank A it equals :attr:`Allocation.condition_number`
+    (:attr:`Allocation.wrench_condition_number`)."""
+    return al.wrench_condition_number
 
 
 def condition_number_note(al: Allocation) -> str:

@@ -170,7 +170,7 @@ _LIST: list[Metric] = [
                            f"(names from {', '.join(WRENCH_AXES)})",
            lambda d, p: list(allocation(d).missing_axes), {}),
     Metric("condition_number", "condition number of A (studio.allocation)",
-           lambda d, p: float(allocation(d).condition_number), {}),
+           lambda d, p: allocation(d).wrench_condition_number, {}),
     *(_eff(n) for n in ("eps_z", "eps_tau_x", "eps_tau_y", "eps_tau_z", "eps_n_x_plus",
                         "eps_n_lateral", "eps_n_x_minus")),
     Metric("power_factor", "Fig 4.1 power factor c_p of the rotor count along a direction of "

@@ -312,7 +312,7 @@ def _evaluate_one_n(base: Design, cands: Candidates, payload_kg: float | None,
     out |= _efficiency(base, cands, pinv, missing)
     r_last = np.take_along_axis(sv, np.maximum(rank - 1, 0)[:, None], axis=1)[:, 0]
     with np.errstate(divide="ignore"):
-        out["condition_number"] = np.where(rank > 0, sv[:, 0] / r_last, np.inf)
+        out["condition_number"] = np.where(rank == 6, sv[:, 0] / r_last, np.inf)
     out["full_actuation"] = (rank == 6).astype(float)
     nan = np.full(len(cands), np.nan)
     if "hover_force_set_volume_n3" in slow:

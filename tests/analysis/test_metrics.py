@@ -168,3 +168,14 @@ def test_report_json_has_metrics(capsys: pytest.CaptureFixture[str]) -> None:
     assert set(doc["metrics"]) == set(METRIC_NAMES)
     assert doc["metrics"]["hover_power_w"] == pytest.approx(
         design_metrics(PROTO).values["hover_power_w"])
+
+
+@pytest.mark.parametrize("preset", ["hexa-x", "quad-x"])
+def test_condition_number_metric_is_infinite_when_rank_is_below_six(preset: str) -> None:
+    # One meaning everywhere: the report's allocation block, the metrics and the optimiser.
+    design = load(preset)
+    m = design_metrics(design)
+    assert allocation(design).rank < 6
+    assert m.values["condition_number"] == math.inf
+    assert m.as_json()["condition_number"] is None
+    assert math.isfinite(design_metrics(PROTO).values["condition_number"])
