@@ -58,6 +58,8 @@ def design_from_code(code: str) -> Design:
                                        f"decodes to more than {MAX_DESIGN_BYTES} bytes")])
         if not inflater.eof:
             raise zlib.error("truncated")
+        if inflater.unused_data:
+            raise zlib.error(f"{len(inflater.unused_data)} bytes after the end of the design")
         toml_text = raw.decode("utf-8")
     except (binascii.Error, zlib.error, UnicodeDecodeError, ValueError) as exc:
         if isinstance(exc, DesignError):

@@ -62,3 +62,11 @@ def test_a_code_of_an_invalid_design_gets_the_design_files_problems() -> None:
     text = dumps(load_preset("prototype")).replace("tilt_deg = 30.0", "tilt_deg = 95.0")
     code = PREFIX + base64.urlsafe_b64encode(zlib.compress(text.encode())).decode()
     assert "tilt_deg" in _problem(code)
+
+
+def test_bytes_after_the_compressed_design_are_refused() -> None:
+    packed = zlib.compress(dumps(load_preset("prototype")).encode("utf-8"), 9)
+    for extra in (b"junk", zlib.compress(b"[airframe]\nrotor_count = 12\n")):
+        body = base64.urlsafe_b64encode(packed + extra).decode("ascii").rstrip("=")
+        with pytest.raises(DesignError, match="after the end of the design"):
+            design_from_code(PREFIX + body)
