@@ -48,6 +48,7 @@ Vec = NDArray[np.float64]
 STATUS_OK = 0
 STATUS_NAN = 1
 STATUS_TILT = 2
+STATUS_ZERO_DIVISION = 3
 
 MIN_DT_S = 1e-5
 """Smallest integration step (s)."""
@@ -127,6 +128,36 @@ def _loop(x: np.ndarray, cs: np.ndarray, k0: int, k1: int, n_steps: int, ref: np
             if s < stats[1 + n + i]:
                 stats[1 + n + i] = s
     return STATUS_OK, k1
+
+
+def _replay_to_zero_division(x: np.ndarray, cs: np.ndarray, stats: np.ndarray,
+                             saved: tuple[np.ndarray, np.ndarray, np.ndarray], k: int, k1: int,
+                             n_steps: int, ref: np.ndarray, dist: np.ndarray,
+                             fixed: tuple[object, ...]) -> tuple[int, int]:
+    """After :func:`_loop` raised ``ZeroDivisionError`` somewhere in steps k ≤ step < k1 (a
+    diverging run: the compiled code raises where NumPy would give inf/NaN), find the step
+    by replaying the chunk from ``saved`` (x, cs, stats before it) and bisecting; leave the
+    state and the chunk's records as after the last good step.
+
+    Returns ``(STATUS_ZERO_DIVISION, k_done)`` with ``k_done`` as for STATUS_NAN.
+    """
+    def replay(end: int) -> bool:
+        x[:], cs[:], stats[:] = saved
+        try:
+            _loop(x, cs, k, end, n_steps, ref, dist, *fixed)
+        except ZeroDivisionError:
+            return False
+        return True
+
+    lo, hi = k, k1  # replay(lo) runs no step; replay(hi) raised
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if replay(mid):
+            lo = mid
+        else:
+            hi = mid
+    replay(lo)  # steps k … lo − 1 done; step lo raises
+    return STATUS_ZERO_DIVISION, max(lo, 1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -350,7 +381,12 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
         dist = (np.zeros((k1 - k, 6)) if disturbance is None
                 else np.array(np.broadcast_to(disturbance(t), (k1 - k, 6)), dtype=float))
         start = time.perf_counter()
-        status, k_done = _loop(x, cs, k, k1, n_steps, ref, dist, *fixed)
+        saved = (x.copy(), cs.copy(), stats.copy())
+        try:
+            status, k_done = _loop(x, cs, k, k1, n_steps, ref, dist, *fixed)
+        except ZeroDivisionError:
+            status, k_done = _replay_to_zero_division(x, cs, stats, saved, k, k1, n_steps, ref,
+                                                      dist, fixed)
         wall += time.perf_counter() - start
         last = n_steps if status == STATUS_OK else k_done - 1
         rows = (min(k1 - 1, last) - k) // record_every + 1 if last >= k else 0
@@ -373,6 +409,9 @@ def simulate(design: Design, *, duration_s: float, dt_s: float = 1e-3,
     when = k_done * dt_s
     if status == STATUS_NAN:
         failure = f"the simulation diverged (NaN in the state) at t = {when:.3f} s"
+    elif status == STATUS_ZERO_DIVISION:
+        failure = (f"the simulation diverged (a division by zero in the plant or controller) "
+                   f"at t = {when:.3f} s")
     elif status == STATUS_TILT:
         failure = f"the vehicle tipped over (tilt beyond 90°) at t = {when:.3f} s"
     else:

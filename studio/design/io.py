@@ -36,6 +36,7 @@ from studio.design.limits import (
     text_problems,
 )
 from studio.design.model import SCHEMA_VERSION, Design, cross_check, validate
+from studio.design.render import one_line
 from studio.files import write_atomic
 
 _TOP_LEVEL = ("schema_version", "name", "description")
@@ -145,8 +146,10 @@ def parse_toml(text: str) -> dict[str, Any]:
         raise DesignError([Problem("(file)", "TOML syntax",
                                    "nested too deeply for the TOML reader")]) from None
     except ValueError as exc:  # e.g. an integer of more than 4,300 digits
+        why = ("an integer with more than 4,300 digits" if "digits" in str(exc)
+               else one_line(str(exc)))
         raise DesignError([Problem("(file)", "TOML syntax",
-                                   f"not a valid TOML value: {exc}")]) from None
+                                   f"not a valid TOML value: {why}")]) from None
     too_deep = data_depth_problem(data)
     if too_deep is not None:
         raise DesignError([too_deep])

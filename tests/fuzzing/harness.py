@@ -1,0 +1,147 @@
+"""Run one :class:`~tests.fuzzing.cases.Case` in-process and classify what happened.
+
+``studio.cli.main.main(argv)`` runs with stdout and stderr captured, inside the case's
+own folder. An exception other than :class:`SystemExit` escaping ``main`` is a crash,
+so is an exit code outside {0, 1, 2} or "Traceback" on stderr. The serving loops of
+``studio serve`` and ``studio sitl`` are replaced for the run (loading the design,
+checking the options and the token still run for real), so no case listens on a port.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import traceback
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tests.fuzzing.cases import Case
+
+EXIT_KINDS = {0: "success", 1: "validation failure", 2: "refusal"}
+"""What each allowed exit code means."""
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How one case ended."""
+
+    code: int | None
+    """Exit code (``None`` after a crash)."""
+    stdout: str
+    """Captured standard output."""
+    stderr: str
+    """Captured standard error."""
+    crash: str | None
+    """The traceback (or the reason) when the case crashed; ``None`` otherwise."""
+
+    @property
+    def kind(self) -> str:
+        """``success``, ``validation failure``, ``refusal`` or ``crash``."""
+        return "crash" if self.crash is not None else EXIT_KINDS[self.code or 0]
+
+
+def _no_serving(*_args: Any, **_kwargs: Any) -> None:
+    """Stands in for a serving loop: returns at once."""
+    return None
+
+
+@contextlib.contextmanager
+def servers_replaced() -> Iterator[None]:
+    """Replace the blocking parts of ``studio serve`` and ``studio sitl`` for a while."""
+    import studio.app.server as app_server
+    import studio.sitl.bridge as bridge
+
+    saved = (app_server.serve, bridge.serve, bridge.open_socket)
+    app_server.serve = _no_serving
+    bridge.serve = _no_serving
+    bridge.open_socket = lambda *_a, **_k: contextlib.nullcontext()
+    try:
+        yield
+    finally:
+        app_server.serve, bridge.serve, bridge.open_socket = saved
+
+
+def materialise(case: Case, folder: Path) -> None:
+    """Create the case's files in ``folder``."""
+    for rel, data in case.files.items():
+        path = folder / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+    for rel in case.fifos:
+        os.mkfifo(folder / rel)
+
+
+def run_case(case: Case, folder: Path) -> Outcome:
+    """Run ``case`` with ``folder`` as the working folder (created files stay there)."""
+    from studio.cli.main import main
+
+    folder.mkdir(parents=True, exist_ok=True)
+    materialise(case, folder)
+    out, err = io.StringIO(), io.StringIO()
+    here = os.getcwd()
+    crash: str | None = None
+    code: int | None = None
+    try:
+        os.chdir(folder)
+        with servers_replaced(), contextlib.redirect_stdout(out), \
+                contextlib.redirect_stderr(err):
+            try:
+                code = main(list(case.argv))
+            except SystemExit as exc:  # argparse, --help, --version
+                code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except Exception:
+        crash = traceback.format_exc()
+    finally:
+        os.chdir(here)
+    stderr = err.getvalue()
+    if crash is None and code not in EXIT_KINDS:
+        crash = f"exit code {code!r} is not 0, 1 or 2"
+    if crash is None and "Traceback" in stderr:
+        crash = "stderr holds a traceback:\n" + stderr[-3000:]
+    return Outcome(code=None if crash else code, stdout=out.getvalue(), stderr=stderr,
+                   crash=crash)
+
+
+def crash_signature(crash: str) -> str:
+    """A short key grouping crashes by where they happen: the exception and its last frame."""
+    lines = [ln for ln in crash.strip().splitlines() if ln.strip()]
+    last = lines[-1][:160] if lines else "?"
+    frames = [ln.strip() for ln in lines if ln.strip().startswith("File ")]
+    where = frames[-1] if frames else ""
+    kind = last.split(":", 1)[0]
+    return f"{kind} at {where}"
+
+
+def save_case(case: Case, folder: Path, stem: str, *, xfail: str | None = None,
+              skip: str | None = None, note: str | None = None) -> Path:
+    """Write ``case`` as a corpus case: ``<stem>.json`` (argv, file map, fifos, ``note``,
+    and the reason of an expected failure: ``xfail`` for a crash in code still being
+    finished, ``skip`` for a case that would hang or exhaust memory until fixed) plus one
+    file ``<stem>.<name>`` per input file. Returns the JSON's path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    mapping: dict[str, str] = {}
+    for rel, data in case.files.items():
+        name = f"{stem}.{Path(rel).name}"
+        (folder / name).write_bytes(data)
+        mapping[rel] = name
+    doc: dict[str, Any] = {"argv": list(case.argv), "files": mapping, "fifos": list(case.fifos)}
+    if note:
+        doc["note"] = note
+    if xfail:
+        doc["xfail"] = xfail
+    if skip:
+        doc["skip"] = skip
+    path = folder / f"{stem}.json"
+    path.write_text(json.dumps(doc, indent=2, ensure_ascii=True) + "\n", encoding="utf-8")
+    return path
+
+
+def load_case(path: Path) -> tuple[Case, dict[str, Any]]:
+    """A corpus case saved by :func:`save_case` and its JSON document."""
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    files = {rel: (path.parent / name).read_bytes() for rel, name in doc["files"].items()}
+    return Case(argv=tuple(doc["argv"]), files=files, fifos=tuple(doc.get("fifos", ()))), doc
