@@ -68,6 +68,21 @@ def _six_dof(design: Design) -> Refusal | None:
                    details={"rank": alloc.rank, "missing_axes": list(alloc.missing_axes)})
 
 
+def _matrix(design: Design) -> Refusal | None:
+    """The 4-DOF matrix frame needs roll, pitch, yaw and throttle factors that stay on their
+    axes: the same check the export validates (``matrix_axes``), on the design's factors."""
+    from studio.exports.bundle import ExportError
+    from studio.exports.factors import mixer_factors
+    from studio.exports.validate import check_matrix_axes
+
+    try:
+        check_matrix_axes(design, mixer_factors(design).factors[:, :4])
+    except ExportError as exc:
+        return Refusal(f"its 4-DOF scripting-matrix factors do not stay on their axes "
+                       f"({exc.message}), so it has no matrix frame", check="matrix_axes")
+    return None
+
+
 def _standard(design: Design) -> str | None:
     from studio.exports.ardupilot import standard_map
 
@@ -90,8 +105,8 @@ def _hover(design: Design) -> str | None:
 
 BUILTIN_CHECKS: dict[str, tuple[Callable[[Design], str | Refusal | None], ...]] = {
     "mixer": (_thrust,),
-    "apm": (_thrust,),
-    "apm-matrix": (_thrust,),
+    "apm": (_thrust, _matrix),
+    "apm-matrix": (_thrust, _matrix),
     "apm-standard": (_thrust, _standard),
     "apm-6dof": (_thrust, _six_dof),
     "px4": (_thrust,),

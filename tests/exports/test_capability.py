@@ -140,3 +140,18 @@ def test_the_app_shows_the_cli_sentence(capsys) -> None:
     assert session.messages == [("export", f"Export px4 refused: {refusal(design, 'px4')}",
                                  "error")]
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_design_whose_matrix_factors_couple_is_skipped_by_all_not_failed(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Found by the fuzz campaign: a per-rotor K1 design made `--format all` fail validation
+    # (exit 1, nothing written) instead of skipping the formats that cannot serve it.
+    source = Path(__file__).parent / "data" / "k1-per-rotor-coupled-matrix.toml"
+    design = load(source)
+    assert "matrix frame" in (bundle.unsupported_reason(design, "apm-matrix") or "")
+    assert "matrix frame" in (bundle.unsupported_reason(design, "apm") or "")
+    assert main(["export", str(source), "--format", "all", "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    said = captured.out + captured.err
+    assert "skipped apm:" in said and "matrix_axes" in said
+    assert main(["export", str(source), "--format", "apm-matrix", "--out", str(tmp_path)]) == 2
