@@ -24,13 +24,11 @@ CW_RGB: tuple[int, int, int] = (240, 130, 20)
 """Colour of a clockwise propeller (q = +1)."""
 
 
-def prop_scale(cross_span_m: float, rotor_count: int) -> float:
-    """Propeller disc scale (≤ 1): nominal 13-inch, shrunk when neighbours would overlap.
-
-    Neighbouring hubs are ``cross_span_m · sin(π/n)`` m apart on the hub circle.
-    """
-    spacing = cross_span_m * np.sin(np.pi / rotor_count)
-    return float(min(1.0, 0.47 * spacing / PROP_RADIUS_M))
+def disc_scale(diameter_m: float) -> float:
+    """Scale of :func:`prop_disc` (and of the spin arrow) that draws a propeller of
+    ``diameter_m`` (m) at its true size. Discs are never shrunk to hide an overlap: the
+    Readouts warn instead (:func:`studio.analysis.props.prop_overlap`)."""
+    return float(diameter_m) / (2.0 * PROP_RADIUS_M)
 
 
 @dataclass(frozen=True)

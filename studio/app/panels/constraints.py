@@ -17,7 +17,12 @@ from studio.allocation import WRENCH_AXES
 from studio.analysis.hull import polygon_from_halfspaces
 from studio.analysis.polytopes import attitude_polytope, attitude_slice, force_polygon
 from studio.analysis.wrench_set import hover_margins, wrench_set
-from studio.app import notes, plots
+from studio.app import layout, notes, plots
+from studio.app.polytope_labels import (
+    axis_ticks,
+    force_polygon_view,
+    hover_torque_per_ratio,
+)
 from studio.design import Design
 
 if TYPE_CHECKING:
@@ -26,14 +31,15 @@ if TYPE_CHECKING:
 POWER_FACTORS: tuple[tuple[str, float], ...] = (("½", 0.5), ("⅔", 2.0 / 3.0), ("2", 2.0))
 """The circular power factors c_p of Fig 4.1 (radius √c_p in u′/u′₃)."""
 
-ATTITUDE_ORIGIN = np.array([0.45, 0.62, 0.8])
-"""Where the attitude polytope sits in the scene (m): above and left of the airframe."""
-ATTITUDE_SIZE_M = 0.5
-"""Drawn size of the attitude polytope's largest extent (m)."""
-FORCE_SET_ORIGIN = np.array([0.45, -0.62, 0.35])
-"""Where the zero-torque force set sits in the scene (m): above and right of the airframe."""
-FORCE_SET_HEIGHT_M = 0.7
-"""Drawn height of the force set's largest extent (m)."""
+ATTITUDE_SIZE_M = layout.ATTITUDE_SIZE_M
+"""Drawn size of the attitude polytope's largest extent (m); placed by :mod:`studio.app.layout`."""
+FORCE_SET_HEIGHT_M = layout.FORCE_SET_HEIGHT_M
+"""Drawn size of the force set's largest coordinate (m); placed by :mod:`studio.app.layout`."""
+FORCE_X_LABEL = "← backward (−x) · forward effort (+x) →, ratio to u′₃"
+"""x-axis label of the force polygon: physical directions (the polygon is mirrored when the
+design's effort axis u′₁ points backward)."""
+FORCE_Y_LABEL = "lateral effort, left (+y) ↑, ratio to u′₃"
+"""y-axis label of the force polygon."""
 AXIS_LABELS: dict[str, str] = {"Fx": "F_x", "Fy": "F_y", "Fz": "F_z", "tau_x": "τ_x",
                                "tau_y": "τ_y", "tau_z": "τ_z"}
 
@@ -57,6 +63,44 @@ def _loop(vertices: np.ndarray) -> np.ndarray:
     return np.stack([v, np.roll(v, -1, axis=0)], axis=1)
 
 
+class _Ticks:
+    """Tick marks (one line-segments node) and a reusable pool of tick labels."""
+
+    def __init__(self, session: Session, base: str, color: tuple[int, int, int],
+                 visible: bool) -> None:
+        self._scene = session.scene
+        self._base = base
+        self.lines = self._scene.add_line_segments(f"{base}/ticks", np.zeros((1, 2, 3)), color,
+                                                   thickness=0.003, visible=visible)
+        self.labels: list[Any] = []
+        self.visible = visible
+        self._count = 0
+
+    def set(self, segments: np.ndarray, labels: list[tuple[str, np.ndarray]]) -> None:
+        self.lines.points = segments
+        for j, (text, position) in enumerate(labels):
+            if j < len(self.labels):
+                node = self.labels[j]
+                if node.text != text:
+                    node.text = text
+                if not np.allclose(node.position, position):
+                    node.position = position
+                node.visible = self.visible
+            else:
+                self.labels.append(self._scene.add_label(
+                    f"{self._base}/tick_{j}", text, position=position, font_screen_scale=0.6,
+                    visible=self.visible))
+        for node in self.labels[len(labels):]:
+            node.visible = False
+        self._count = len(labels)
+
+    def show(self, visible: bool) -> None:
+        self.visible = visible
+        self.lines.visible = visible
+        for j, node in enumerate(self.labels):
+            node.visible = visible and j < self._count
+
+
 class ConstraintsPanel:
     """Force polygon, attitude polytope and slice, attainable wrench set."""
 
@@ -69,6 +113,12 @@ class ConstraintsPanel:
         self._force_nodes: list[Any] = []
         self._force_vertices: np.ndarray | None = None
         self._force_scale = 1.0
+        self._force_box: layout.Box | None = None
+        self._attitude_ticks: _Ticks | None = None
+        self._force_ticks: _Ticks | None = None
+        self._tick_key: Any = None
+        self.layout: layout.SceneLayout | None = None
+        """Where the polytopes were last placed (see :mod:`studio.app.layout`)."""
 
     def build(self, session: Session) -> None:
         gui = session.gui
@@ -87,8 +137,7 @@ class ConstraintsPanel:
                 ),
                 title="Force polygon (Eq 4.9, 4.13) with c_p = ½, ⅔, 2 (Fig 4.1)",
                 aspect=1.0, legend={"show": False}, scales=plots.scales(),
-                axes=({"label": "forward effort u′₁/u′₃"},
-                      {"label": "lateral effort u′₂/u′₃"}))
+                axes=({"label": FORCE_X_LABEL}, {"label": FORCE_Y_LABEL}))
             self.force_info = gui.add_html("")
             gui.add_markdown(notes.FORCE_POLYGON)
             self.yaw_ratio = gui.add_slider("Yaw ratio u′₆/u′₃", -0.5, 0.5, 0.01, 0.0,
@@ -133,6 +182,10 @@ class ConstraintsPanel:
             node.visible = self.show_attitude.value
         for node in self._force_nodes:
             node.visible = self.show_force_set.value
+        if self._attitude_ticks is not None:
+            self._attitude_ticks.show(self.show_attitude.value)
+        if self._force_ticks is not None:
+            self._force_ticks.show(self.show_force_set.value)
 
     # -- the attitude polytope in the 3D scene -------------------------------------------
 
@@ -150,7 +203,7 @@ class ConstraintsPanel:
         visible = self.show_attitude.value
         reach = 0.7 * ATTITUDE_SIZE_M
         nodes = [
-            scene.add_frame(base, show_axes=False, position=ATTITUDE_ORIGIN, visible=visible),
+            scene.add_frame(base, show_axes=False, visible=visible),
             scene.add_mesh_simple(f"{base}/faces", drawn.astype(np.float32),
                                   _triangles(drawn, poly.facets), color=(0, 188, 212),
                                   opacity=0.25, side="double", visible=visible),
@@ -168,9 +221,12 @@ class ConstraintsPanel:
                             font_screen_scale=0.7, visible=visible),
             scene.add_label(f"{base}/yaw", "yaw u′₆/u′₃", position=(0, 0, reach + 0.02),
                             font_screen_scale=0.7, visible=visible),
-            scene.add_label(f"{base}/title", "attitude polytope", position=(0, 0, -reach - 0.05),
-                            font_screen_scale=0.8, visible=visible),
+            scene.add_label(f"{base}/title", "attitude polytope (ratio ≙ N·m at hover)",
+                            position=(0, 0, reach + 0.1), font_screen_scale=0.8,
+                            anchor="bottom-center", visible=visible),
         ]
+        self._attitude_ticks = _Ticks(session, base, (0, 120, 140), visible)
+        self._tick_key = None
         self._slice_node = scene.add_line_segments(
             f"{base}/slice", np.zeros((1, 2, 3)), (0, 0, 0), thickness=0.008, visible=visible)
         nodes.append(self._slice_node)
@@ -231,7 +287,8 @@ class ConstraintsPanel:
 
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         n = design.airframe.rotor_count
-        force_key = (n, force_polygon(design) is None)
+        view = force_polygon_view(design)
+        force_key = (n, None if view is None else view.signs)
         if force_key != self._force_key:
             self._force_key = force_key
             self._draw_force_polygon(design)
@@ -240,6 +297,34 @@ class ConstraintsPanel:
             self._rebuild_attitude(session, design)
             self._draw_slice(session, design)
         self._draw_wrench_set(session, design)
+        self._place(design)
+
+    def _place(self, design: Design) -> None:
+        """Put both polytopes where :func:`studio.app.layout.scene_layout` says and label
+        the attitude axes in N·m at hover."""
+        lay = layout.scene_layout(design, self._force_box)
+        self.layout = lay
+        if self._attitude_nodes:
+            frame = self._attitude_nodes[0]
+            if not np.allclose(frame.position, lay.attitude_origin):
+                frame.position = lay.attitude_origin
+        if self._force_nodes:
+            frame = self._force_nodes[0]
+            if not np.allclose(frame.position, lay.force_origin):
+                frame.position = lay.force_origin
+        if self._attitude_ticks is not None:
+            torque = hover_torque_per_ratio(design)
+            key = (self._n, None if torque is None else tuple(np.round(torque, 4)))
+            if key != self._tick_key:
+                self._tick_key = key
+                reach = ATTITUDE_SIZE_M * layout.ATTITUDE_AXIS_REACH / self._scale
+                segments, labels = axis_ticks(np.zeros(3), np.full(3, reach),
+                                              self._scale, ("", "", ""), count=1)
+                if torque is not None:
+                    labels = [(f"{text} ≙ {float(text) * torque[k]:.2f} N·m", at)
+                              for text, at in labels
+                              for k in [int(np.argmax(np.abs(at)))]]
+                self._attitude_ticks.set(segments, labels)
 
     # -- the attainable wrench set (N) ----------------------------------------------------
 
@@ -275,9 +360,11 @@ class ConstraintsPanel:
         vertices = None if poly is None else np.asarray(poly.vertices, dtype=float)
         if vertices is None:
             self._force_vertices = None
+            self._force_box = None
             if self._force_nodes:
                 self._force_nodes[0].remove()  # the frame: its children go with it
                 self._force_nodes = []
+                self._force_ticks = None
             return
         same = (self._force_vertices is not None and self._force_nodes
                 and vertices.shape == self._force_vertices.shape
@@ -294,6 +381,7 @@ class ConstraintsPanel:
                 mesh.vertices, mesh.faces = drawn, _triangles(drawn, poly.facets)
                 lines.points = _edges(drawn, poly.facets)
                 self._force_vertices = vertices
+                self._set_force_ticks(vertices, scale)
             dot.position = hover
             label.position = hover + np.array([0.03, 0.0, 0.03])
             if label.text != text:
@@ -305,7 +393,7 @@ class ConstraintsPanel:
         base = "/constraints/force_set"
         visible = self.show_force_set.value
         self._force_nodes = [
-            scene.add_frame(base, show_axes=False, position=FORCE_SET_ORIGIN, visible=visible),
+            scene.add_frame(base, show_axes=False, visible=visible),
             scene.add_mesh_simple(f"{base}/faces", drawn, _triangles(drawn, poly.facets),
                                   color=(156, 39, 176), opacity=0.22, side="double",
                                   visible=visible),
@@ -317,14 +405,23 @@ class ConstraintsPanel:
                             position=hover + np.array([0.03, 0.0, 0.03]),
                             font_screen_scale=0.7, visible=visible),
             scene.add_label(f"{base}/title", "forces at zero torque (N)",
-                            position=(0.0, 0.0, -0.06), font_screen_scale=0.8,
-                            visible=visible),
+                            position=(0.0, 0.0, -0.08), font_screen_scale=0.8,
+                            anchor="top-center", visible=visible),
         ]
+        self._force_ticks = _Ticks(session, base, (106, 27, 154), visible)
+        self._set_force_ticks(vertices, scale)
+
+    def _set_force_ticks(self, vertices: np.ndarray, scale: float) -> None:
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        lo[2] = min(lo[2], 0.0)
+        self._force_box = layout.force_set_box(vertices * scale)
+        if self._force_ticks is not None:
+            self._force_ticks.set(*axis_ticks(lo, hi, scale, ("N", "N", "N")))
 
     def _draw_force_polygon(self, design: Design) -> None:
-        poly = force_polygon(design)
+        view = force_polygon_view(design)
         radii = [float(np.sqrt(c)) for _, c in POWER_FACTORS]
-        verts = None if poly is None else np.asarray(poly.vertices, dtype=float)
+        verts = None if view is None else view.vertices
         extent = 1.1 * max(max(radii), 0.0 if verts is None else float(np.max(np.abs(verts))))
         grid = plots.polygon_grid([] if verts is None else [verts], radii, extent=extent)
         nan = np.full(grid.shape, np.nan)
@@ -332,16 +429,14 @@ class ConstraintsPanel:
         circles = [s for r in radii for s in plots.circle_series(r, grid)]
         self.force_plot.data = (grid, pu, pl, *circles)
         plots.set_scales(self.force_plot, plots.scales(x=(-extent, extent), y=(-extent, extent)))
-        if poly is None:
+        if view is None:
             text = ("This design has no independent planar force (a parallel or under-actuated "
                     "airframe): there is no force polygon.")
+            signs = ""
         else:
-            text = (f"The force polygon of n = {design.airframe.rotor_count} has "
-                    f"<b>{poly.edges}</b> sides; it reaches c_p = "
-                    f"{poly.extent([1.0, 0.0]) ** 2:.3f} forward, "
-                    f"{poly.extent([0.0, 1.0]) ** 2:.3f} lateral and "
-                    f"{poly.extent([-1.0, 0.0]) ** 2:.3f} backward.")
-        self.force_info.content = (f"<div id='studio-force-polygon' style='padding:0 0.6em;"
+            text = view.caption
+            signs = f" data-signs='{view.signs[0]},{view.signs[1]}'"
+        self.force_info.content = (f"<div id='studio-force-polygon'{signs} style='padding:0 0.6em;"
                                    f"font-size:0.82em'>{text}</div>")
 
 
