@@ -50,12 +50,46 @@ TRANSIENT_SLOTS = ("error", "render")
 """Message slots cleared by the next successful change, load or redraw."""
 EXCEPTION_TEXT_CHARS = 160
 """At most this many characters of an exception's text are shown in the page."""
+MESSAGE_LINE_CHARS = 140
+"""A plain message longer than this (or of several lines) shows its first line and keeps the
+rest in a closed ``<details>``, so a long message does not push the controls down."""
+TAB_STRIP_CSS = (
+    "[role='tablist']{flex-wrap:nowrap!important;overflow-x:auto!important;"
+    "overflow-y:hidden!important;scrollbar-width:thin}"
+    "[role='tablist']>[role='tab']{flex-shrink:0;padding:0.55em 0.5em!important}")
+"""Style of every tab strip: one row (the analysis panel's nine tabs scroll sideways when
+they do not fit) instead of wrapping onto a second row."""
 
 
 def short_text(text: str, limit: int = EXCEPTION_TEXT_CHARS) -> str:
     """``text`` cut to ``limit`` characters (with an ellipsis), on one line."""
     flat = " ".join(text.split())
     return flat if len(flat) <= limit else flat[:limit - 1] + "…"
+
+
+def compact_html(head: str, rest: str, *, more: str = "more") -> str:
+    """``head`` (HTML) always shown, ``rest`` (HTML) in a closed ``<details>`` labelled
+    ``more``."""
+    return (f"{head}<details class='studio-more'><summary style='cursor:pointer'>"
+            f"{html.escape(more)}</summary>{rest}</details>")
+
+
+def compact_text(text: str, *, limit: int = MESSAGE_LINE_CHARS) -> str:
+    """Plain ``text`` as HTML: its first line (cut at ``limit`` characters) in view, the
+    remainder in a closed ``<details>`` (nothing is dropped)."""
+    first, _, remainder = text.strip().partition("\n")
+    if len(first) > limit:
+        cut = first.rfind(" ", 0, limit)
+        cut = cut if cut > limit // 2 else limit
+        first, remainder = first[:cut], (first[cut:].lstrip() + "\n" + remainder).strip()
+    if not remainder.strip():
+        return html.escape(first)
+    rest = html.escape(remainder.strip()).replace("\n", "<br>")
+    return compact_html(html.escape(first) + " …", f"<div>{rest}</div>", more="details")
+
+
+def _message_box_html(content: str) -> str:
+    return f"<style>{TAB_STRIP_CSS}</style><div id='studio-messages'>{content}</div>"
 
 
 def describe_exception(exc: BaseException) -> str:
@@ -290,13 +324,14 @@ class Session:
         field keeps). Values are rendered by :func:`studio.design.render.render_value`
         (through :class:`~studio.design.Problem`), never as Python reprs.
         """
-        lines = "".join(f"<li><code>{html.escape(str(p))}</code></li>" for p in exc.problems)
-        self.show_message(
-            "refusal",
-            f"<b>{html.escape(title)}</b> — {html.escape(outcome)}:"
-            f"<ul style='margin:0.2em 0'>{lines}</ul>",
-            kind="error", raw=True,
-        )
+        problems = [html.escape(str(p)) for p in exc.problems]
+        head = (f"<b>{html.escape(title)}</b> — {html.escape(outcome)}:"
+                + (f" <code>{problems[0]}</code>" if problems else ""))
+        rest = "".join(f"<li><code>{p}</code></li>" for p in problems[1:])
+        more = f"{len(problems) - 1} more problem{'s' if len(problems) > 2 else ''}"
+        self.show_message("refusal", compact_html(head, f"<ul style='margin:0.2em 0'>{rest}</ul>",
+                                                  more=more) if rest else head,
+                          kind="error", raw=True)
 
     def show_message(self, slot: str, text: str, *, kind: str = "error", raw: bool = False,
                      seq: int | None = None) -> None:
@@ -306,7 +341,7 @@ class Session:
         colours = {"error": ("#fdecea", "#b71c1c"), "info": ("#e8f1fb", "#0d47a1"),
                    "warning": ("#fff4e5", "#8a4b00")}
         bg, fg = colours.get(kind, colours["error"])
-        body = text if raw else html.escape(text)
+        body = text if raw else compact_text(text)
         slot_attr = html.escape(slot, quote=True)
         with self._messages_lock:
             self._messages[slot] = (
@@ -373,7 +408,7 @@ class Session:
             return
         with self._messages_lock:
             content = "".join(self._messages.values())
-        self._message_box.content = f"<div id='studio-messages'>{content}</div>"
+        self._message_box.content = _message_box_html(content)
         self.client.flush()
 
     def _build(self, panel_classes: list[type[Panel]]) -> None:
@@ -389,7 +424,7 @@ class Session:
         self.scene.configure_environment_map(None)
         self.client.camera.position = CAMERA_POSITION
         self.client.camera.look_at = CAMERA_LOOK_AT
-        self._message_box = gui.add_html("<div id='studio-messages'></div>")
+        self._message_box = gui.add_html(_message_box_html(""))
         self.controls = Controls(self)
         self.controls.build()
         self._status = gui.add_html(self._status_html(self.state.design, 0, None))

@@ -144,5 +144,15 @@ class ArmPanel:
         self._summary.content = (
             "<div style='padding:0 0.6em;font-size:0.85em'>"
             f"Arm mass {m.arm_mass_kg:.3f} kg + payload {m.payload_kg:.3f} kg, "
-            f"{m.joint_count} servo joints. Tool at "
+            f"{servo_text(m.joint_rows)} Tool at "
             f"({tool[0]:+.3f}, {tool[1]:+.3f}, {tool[2]:+.3f}) m in the body frame.</div>")
+
+
+def servo_text(joint_rows: tuple[int, ...]) -> str:
+    """How the arm's servos are counted: the DH joints that move (θ of ``joint_rows``) plus
+    the gripper servo, which the DH table does not model (assets/ASSUMPTIONS-arm.md)."""
+    thetas = ", ".join(f"θ{r}" for r in joint_rows)
+    n = len(joint_rows)
+    return (f"{n + 1} servos: {n} joint servo{'s' if n != 1 else ''} ({thetas}) move the arm "
+            "and one more drives the gripper. The DH table does not model the gripper "
+            "(its mass is part of the last link), so it has no slider.")

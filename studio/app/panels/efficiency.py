@@ -39,6 +39,14 @@ def _relation_label(sign_relation: int) -> str:
     return "sgn α = q₁" if sign_relation > 0 else "sgn α = −q₁"
 
 
+STATIC_LEGEND: dict[str, Any] = {"live": False}
+NO_HOVER_DOTS: dict[str, Any] = {"points": {"show": False}}
+"""uPlot legend and cursor options of every efficiency chart: the legend is a key of line
+styles (its labels say solid/dashed/dotted; not live values: each "this design" marker is NaN
+except at one β, which a live legend showed as "NaN") and no hover dots (a NaN value's dot
+had no position and sat on the chart's title)."""
+
+
 class EfficiencyPanel:
     """Efficiency curves, isoclines and the table of current values."""
 
@@ -54,13 +62,15 @@ class EfficiencyPanel:
                 (x0, x0, x0, x0, x0, x0, x0),
                 (
                     {"label": "β (°)"},
-                    plots.series("ε_z", "#7f7f7f"),
-                    plots.series("ε_τx=ε_τy, sgn α = −q₁", plots.PALETTE[0]),
-                    plots.series("ε_τx=ε_τy, sgn α = q₁", plots.PALETTE[0], dash=[6, 4]),
-                    plots.series("ε_n,x+ (−q₁)", plots.PALETTE[2]),
-                    plots.series("ε_n,x+ (q₁)", plots.PALETTE[2], dash=[6, 4]),
-                    plots.series("this design", "#000000", points=True, show_line=False),
+                    plots.series("ε_z (grey, solid)", "#7f7f7f"),
+                    plots.series("ε_τx=ε_τy, sgn α = −q₁ (solid)", plots.PALETTE[0]),
+                    plots.series("ε_τx=ε_τy, sgn α = q₁ (dashed)", plots.PALETTE[0], dash=[6, 4]),
+                    plots.series("ε_n,x+, sgn α = −q₁ (solid)", plots.PALETTE[2]),
+                    plots.series("ε_n,x+, sgn α = q₁ (dashed)", plots.PALETTE[2], dash=[6, 4]),
+                    plots.series("this design (black dot)", "#000000", points=True,
+                                 show_line=False),
                 ),
+                legend=STATIC_LEGEND, cursor=NO_HOVER_DOTS,  # type: ignore[arg-type]
                 title="Throttle, roll/pitch and forward efficiency vs β (Fig 6.28)",
                 aspect=1.5, scales=plots.scales(y=(0.0, 1.6)),
                 axes=({"label": "β (°)"}, {"label": "ε"}))
@@ -68,10 +78,12 @@ class EfficiencyPanel:
                 (x0, x0, x0, x0),
                 (
                     {"label": "β (°)"},
-                    plots.series("ε_τz, sgn α = −q₁", plots.PALETTE[1]),
-                    plots.series("ε_τz, sgn α = q₁", plots.PALETTE[1], dash=[6, 4]),
-                    plots.series("this design", "#000000", points=True, show_line=False),
+                    plots.series("ε_τz, sgn α = −q₁ (solid)", plots.PALETTE[1]),
+                    plots.series("ε_τz, sgn α = q₁ (dashed)", plots.PALETTE[1], dash=[6, 4]),
+                    plots.series("this design (black dot)", "#000000", points=True,
+                                 show_line=False),
                 ),
+                legend=STATIC_LEGEND, cursor=NO_HOVER_DOTS,  # type: ignore[arg-type]
                 title="Yaw efficiency ε_τz vs β (Eq 4.5)", aspect=1.8,
                 scales=plots.scales(y=(0.0, 1.0)),
                 axes=({"label": "β (°)"}, {"label": "ε_τz"}))
@@ -81,15 +93,18 @@ class EfficiencyPanel:
                 tuple([x0] * (k + 4)),
                 (
                     {"label": "β (°)"},
-                    *[plots.series(f"L_j = {lj:g} m", plots.PALETTE[(i + 3) % 8], width=1.0)
+                    *[plots.series(f"L_j = {lj:g} m (thin, solid)", plots.PALETTE[(i + 3) % 8],
+                                 width=1.0)
                       for i, lj in enumerate(DEFAULT_SPAN_CLASSES_M)],
-                    plots.series("this L_j (approx.)", "#000000", width=2.0),
-                    plots.series("this L_j, exact sgn α = q₁", "#000000", dash=[4, 3], width=1),
-                    plots.series("this L_j, exact sgn α = −q₁", "#000000", dash=[1, 3],
-                                 width=1),
-                    plots.series("this design (β, L)", "#d62728", points=True, size=9,
+                    plots.series("this L_j, approx. (black, solid)", "#000000", width=2.0),
+                    plots.series("this L_j, exact sgn α = q₁ (black, dashed)", "#000000",
+                                 dash=[4, 3], width=1),
+                    plots.series("this L_j, exact sgn α = −q₁ (black, dotted)", "#000000",
+                                 dash=[1, 3], width=1),
+                    plots.series("this design (β, L) (red dot)", "#d62728", points=True, size=9,
                                  show_line=False),
                 ),
+                legend=STATIC_LEGEND, cursor=NO_HOVER_DOTS,  # type: ignore[arg-type]
                 title="Cross-span compensation isoclines (Fig 4.29)", aspect=1.3,
                 scales=plots.scales(y=(0.0, 2.2)),
                 axes=({"label": "β (°)"}, {"label": "compensated span L_i (m)"}))
