@@ -51,8 +51,7 @@ def _slug(text: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the command; returns the exit code."""
-    from tqdm import tqdm
-
+    from studio.cli.progress import Progress
     from studio.figures.collect import render_figures, select
     from studio.figures.render import FigureError
 
@@ -79,17 +78,19 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"studio figures: {exc}", file=sys.stderr)
         return 2
-    bar = tqdm(total=len(chosen), desc=f"figures {design.name}", unit="fig", file=sys.stderr,
-               leave=False, disable=None)
+    drawn = [0]
+
+    def tick(info: Any) -> None:
+        drawn[0] += 1
+        bar.update_to(drawn[0], info.key)
+
     try:
-        result = render_figures(design, args.format, only=args.only,
-                                simulation_duration_s=args.duration,
-                                progress=lambda info: bar.update(1))
+        with Progress(len(chosen), desc=f"figures {design.name}", unit="fig") as bar:
+            result = render_figures(design, args.format, only=args.only,
+                                    simulation_duration_s=args.duration, progress=tick)
     except FigureError as exc:
         print(f"studio figures: {exc}", file=sys.stderr)
         return 2
-    finally:
-        bar.close()
     if out.exists() and not args.force:  # appeared while the figures were drawn
         print(f"studio figures: {out} already exists; use --force to replace it",
               file=sys.stderr)
