@@ -41,6 +41,7 @@ from typing import Any
 
 from studio.design import Design, design_hash, short_hash
 from studio.exports.capability import Check, Refusal, builtin_refusal, refusal_sentence
+from studio.exports.escape import quoted
 from studio.exports.manifest import (
     MANIFEST_NAME,
     build_manifest,
@@ -301,7 +302,7 @@ def plan_formats(design: Design, requested: Sequence[str]) -> tuple[list[str], d
     if not out:
         servable = servable_formats(design)
         raise ExportError(
-            f"no requested format can serve design {design.name!r} ("
+            f"no requested format can serve design {quoted(design.name)} ("
             + "; ".join(f"{n}: {r}" for n, r in skipped.items())
             + "). Formats that can serve this design: " + (", ".join(servable) or "none") + ".",
             check="capability", refused=True)

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from studio.design import Design
+from studio.exports.escape import quoted
 
 Check = Callable[[Design], str | None]
 """A capability check: design → the reason the format cannot serve it, or None."""
@@ -128,5 +129,5 @@ def builtin_refusal(design: Design, fmt: str) -> Refusal | None:
 def refusal_sentence(design: Design, fmt: str, reason: str, servable: list[str]) -> str:
     """The one sentence the CLI and the app show for an unservable format."""
     can = ", ".join(servable) if servable else "none"
-    return (f"format {fmt!r} cannot serve design {design.name!r}: {reason}. "
+    return (f"format {fmt!r} cannot serve design {quoted(design.name)}: {reason}. "
             f"Formats that can serve this design: {can}.")

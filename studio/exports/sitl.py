@@ -27,6 +27,7 @@ from studio.allocation import allocation
 from studio.conventions import GRAVITY_M_S2, wrench_flu_to_frd
 from studio.design import Design
 from studio.exports.bundle import ExportError, ExportResult, register_format, slugify
+from studio.exports.escape import display_name, markdown_text
 from studio.exports.firmware_params import FIRMWARE_CHAIN
 from studio.exports.text import provenance
 from studio.geometry import rotor_geometry
@@ -128,7 +129,7 @@ def sitl_md(design: Design) -> bytes:
     lua, parm = f"frame_{kind}.lua", f"frame_{kind}.parm"
     hover = ", ".join(f"{c:.4f}" for c in model.hover_commands)
     lines = [
-        f"# Fly {provenance(design)} in ArduPilot SITL\n",
+        f"# Fly {markdown_text(provenance(design))} in ArduPilot SITL\n",
         f"The {'6DoF' if six else 'scripting matrix'} frame of the `apm` export "
         f"(`apm/{kind}/{lua}` + `apm/{kind}/{parm}`) flies in both set-ups below; export it "
         "with `--format apm,sitl`. Run from a folder of your own (the *run directory*): SITL "
@@ -153,8 +154,8 @@ def sitl_md(design: Design) -> bytes:
         "",
         "## 2. The studio's own plant through SITL's JSON interface\n",
         "```bash",
-        f"studio sitl {shlex.quote(design.name)}   # or its .toml file; listens on "
-        "127.0.0.1:9002 (--host/--port)",
+        f"studio sitl {shlex.quote(display_name(design.name))}   # or its .toml file; listens "
+        "on 127.0.0.1:9002 (--host/--port)",
         "mkdir -p run/scripts && cd run && cp <bundle>/apm/" + f"{kind}/{lua} scripts/",
         f"<ardupilot>/build/sitl/bin/arducopter --model JSON:127.0.0.1 "
         f"--defaults <bundle>/apm/{kind}/{parm}",

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from studio.exports.escape import html_text
 from studio.figures.base import COLOURS, FigureContext
 
 
@@ -36,7 +37,7 @@ def pose_fig612(ctx: FigureContext) -> Any:
         fig.add_trace(go.Scatter(x=t, y=ref.euler[:, k], name=f"{name} reference",
                                  line={"color": COLOURS[3 + k], "dash": "dash"}), row=2, col=1)
     fig.update_xaxes(title_text="t (s)", row=2, col=1)
-    fig.update_layout(title=f"Simulated pose of {ctx.design.name} on the §6.3 reference "
+    fig.update_layout(title=f"Simulated pose of {html_text(ctx.design.name)} on the §6.3 reference "
                             f"({sim.mode}; {_verdict(ctx)})")
     return fig
 
@@ -53,7 +54,7 @@ def rotor_speeds_fig613(ctx: FigureContext) -> Any:
     for level, label in ((0.0, "0"), (sim.max_speed_rad_s, "ω_max")):
         fig.add_hline(y=level, line={"color": "black", "dash": "dash"},
                       annotation_text=label, annotation_position="top left")
-    fig.update_layout(title=f"Rotor speeds of {ctx.design.name} (peak "
+    fig.update_layout(title=f"Rotor speeds of {html_text(ctx.design.name)} (peak "
                             f"{float(sim.peak_rotor_speed_rad_s.max()):.1f} rad/s, mixer "
                             f"clipped {100 * sim.saturation_fraction:.1f} % of steps)",
                       xaxis_title="t (s)", yaxis_title="ω (rad/s)")
@@ -76,5 +77,5 @@ def wrench_fig614(ctx: FigureContext) -> Any:
         fig.add_trace(go.Scatter(x=sim.t, y=sim.wrench[:, 3 + k], name=name,
                                  line={"color": COLOURS[3 + k]}), row=2, col=1)
     fig.update_xaxes(title_text="t (s)", row=2, col=1)
-    fig.update_layout(title=f"Control effort of {ctx.design.name}: rotor wrench A·(ω∘ω)")
+    fig.update_layout(title=f"Control effort of {html_text(ctx.design.name)}: rotor wrench A·(ω∘ω)")
     return fig

@@ -41,6 +41,7 @@ from studio.allocation import allocation
 from studio.arrays import readonly
 from studio.conventions import FLU_TO_FRD, GRAVITY_M_S2
 from studio.design import Design
+from studio.exports.escape import quoted
 from studio.exports.firmware_params import FIRMWARE_CHAIN, MOT_THST_EXPO
 from studio.geometry import rotor_geometry
 
@@ -198,12 +199,12 @@ def _hover_commands(design: Design, body: CompositeBody) -> Vec:
     top = design.rotor.max_speed_rad_s ** 2
     if residual > 1e-6 * max(float(np.linalg.norm(required)), 1.0):
         raise FrameModelError(
-            f"'{design.name}' cannot hold its weight at its centre of gravity "
+            f"{quoted(design.name)} cannot hold its weight at its centre of gravity "
             f"{np.round(body.cog_m, 4).tolist()} m (residual {residual:.3g}); SITL would tip over")
     cmd = squared / top
     if np.any(cmd <= 0.0) or np.any(cmd > 1.0):
         raise FrameModelError(
-            f"'{design.name}' cannot hover within 0 < ω <= ω_max (hover thrust fractions "
+            f"{quoted(design.name)} cannot hover within 0 < ω <= ω_max (hover thrust fractions "
             f"{np.round(cmd, 4).tolist()}); SITL's frame model needs every rotor in (0, 1]")
     return cmd
 
@@ -231,12 +232,12 @@ def frame_model(design: Design) -> FrameModel:
     worst = float(np.max(np.abs(products)) / np.min(diag))
     if worst > INERTIA_PRODUCT_LIMIT:
         raise FrameModelError(
-            f"'{design.name}': products of inertia {np.round(products, 5).tolist()} kg·m² "
+            f"{quoted(design.name)}: products of inertia {np.round(products, 5).tolist()} kg·m² "
             f"(FRD, about the CoG) reach {worst:.1%} of the smallest moment; SITL's "
             f"moment_inertia is diagonal only (allowed up to {INERTIA_PRODUCT_LIMIT:.0%})")
     positions = _clean((np.asarray(geo.positions_m) - body.cog_m) @ FLU_TO_FRD.T)
     if np.any(np.linalg.norm(positions, axis=1) < 1e-9):
-        raise FrameModelError(f"'{design.name}': a rotor sits at the centre of gravity; SITL "
+        raise FrameModelError(f"{quoted(design.name)}: a rotor sits at the centre of gravity; SITL "
                               "replaces a zero motor position by its default layout")
     vectors = _clean(np.asarray(geo.axes) @ FLU_TO_FRD.T)
     hover = _hover_commands(design, body)
@@ -252,7 +253,7 @@ def frame_model(design: Design) -> FrameModel:
     chain = FIRMWARE_CHAIN
     params: dict[str, Any] = {
         "studio_notes": [
-            f"SITL frame model of studio design {design.name.replace('#', '-')!r}: fly with "
+            f"SITL frame model of studio design {quoted(design.name).replace('#', '-')}: fly with "
             "--model "
             f"{SITL_FRAMES[n]}:<this file> (a {n}-motor frame).",
             "Motor k is studio rotor k on servo output k; positions and vectors are body FRD "
