@@ -7,8 +7,11 @@ GUI it builds, press buttons and upload files.
 
 from __future__ import annotations
 
+import contextlib
 import threading
+import time
 import uuid as uuidlib
+from collections.abc import Iterator
 from typing import Any
 
 import msgspec
@@ -100,3 +103,20 @@ class FakeClient:
         """Close the connection (the server drops the session)."""
         self.ws.close()
         self._thread.join(10)
+
+
+@contextlib.contextmanager
+def fake_session(studio: Any, *, timeout_s: float = 20.0) -> Iterator[tuple[FakeClient, Any]]:
+    """Open one tab of ``studio`` (a :class:`studio.app.server.StudioServer` with no other
+    tabs) through a :class:`FakeClient`; yield the client and its session once the first
+    design is shown; on exit close the tab and wait until the server has dropped it."""
+    client = FakeClient(studio.url)
+    try:
+        (sess,) = studio.wait_for_sessions(1)
+        assert sess.state.wait_shown(timeout=60)
+        yield client, sess
+    finally:
+        client.close()
+        deadline = time.monotonic() + timeout_s
+        while studio.sessions and time.monotonic() < deadline:
+            time.sleep(0.02)

@@ -32,7 +32,7 @@ from studio.design import DesignError, load_preset, with_changes
 from studio.design.limits import NAME_MAX_CHARS, name_ok
 from studio.exports.bundle import bundle_name
 
-from .fake_client import FakeClient
+from .fake_client import fake_session
 
 PYTHON_REPRS = re.compile(r"\bNone\b|\bTrue\b|\bFalse\b|\{'|'\}|\[\'|array\(")
 
@@ -156,16 +156,8 @@ def studio() -> Iterator[StudioServer]:
 
 @pytest.fixture
 def session(studio: StudioServer) -> Iterator[Session]:
-    client = FakeClient(studio.url)
-    try:
-        (sess,) = studio.wait_for_sessions(1)
-        assert sess.state.wait_shown(timeout=60)
+    with fake_session(studio) as (_, sess):
         yield sess
-    finally:
-        client.close()
-        deadline = time.monotonic() + 20
-        while studio.sessions and time.monotonic() < deadline:
-            time.sleep(0.02)
 
 
 def entry(session: Session, label: str) -> Entry:

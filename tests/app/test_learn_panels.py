@@ -24,7 +24,7 @@ from studio.design.code import design_code
 from studio.figures.registry import figure_by_key
 from studio.lessons import CAMERA_VIEWS, shipped_lessons
 
-from .fake_client import FakeClient
+from .fake_client import FakeClient, fake_session
 
 
 @pytest.fixture(scope="module")
@@ -36,16 +36,8 @@ def studio() -> Iterator[StudioServer]:
 
 @pytest.fixture
 def session(studio: StudioServer) -> Iterator[tuple[FakeClient, Session]]:
-    client = FakeClient(studio.url)
-    try:
-        (sess,) = studio.wait_for_sessions(1)
-        assert sess.state.wait_shown(timeout=60)
-        yield client, sess
-    finally:
-        client.close()
-        deadline = time.monotonic() + 20
-        while studio.sessions and time.monotonic() < deadline:
-            time.sleep(0.02)
+    with fake_session(studio) as opened:
+        yield opened
 
 
 def _panel(sess: Session, cls: type) -> Any:

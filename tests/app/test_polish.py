@@ -6,7 +6,6 @@ closed <details>), and every tab strip is styled to stay on one row."""
 from __future__ import annotations
 
 import re
-import time
 from collections.abc import Iterator
 from html import unescape
 from typing import Any
@@ -19,7 +18,7 @@ from studio.app.server import StudioServer
 from studio.app.session import MESSAGE_LINE_CHARS, TAB_STRIP_CSS, Session, compact_text
 from studio.design import DesignError, Problem, load_preset
 
-from .fake_client import FakeClient
+from .fake_client import fake_session
 
 
 @pytest.fixture(scope="module")
@@ -31,16 +30,8 @@ def studio() -> Iterator[StudioServer]:
 
 @pytest.fixture
 def session(studio: StudioServer) -> Iterator[Session]:
-    client = FakeClient(studio.url)
-    try:
-        (sess,) = studio.wait_for_sessions(1)
-        assert sess.state.wait_shown(timeout=60)
+    with fake_session(studio) as (_, sess):
         yield sess
-    finally:
-        client.close()
-        deadline = time.monotonic() + 20
-        while studio.sessions and time.monotonic() < deadline:
-            time.sleep(0.02)
 
 
 def _panel(sess: Session, cls: type) -> Any:

@@ -17,7 +17,7 @@ from studio.app.session import Session
 from studio.app.uploads import MAX_UPLOAD_BYTES, viser_notification_id
 from studio.design import Design, dumps, load_preset, with_changes
 
-from .fake_client import FakeClient
+from .fake_client import FakeClient, fake_session
 
 UNDRAWABLE_TILT_DEG = 33.0
 """The tilt :class:`FailingPanel` cannot derive (a stand-in for any design the analysis
@@ -49,14 +49,8 @@ def studio() -> Iterator[StudioServer]:
 
 @pytest.fixture
 def session(studio: StudioServer) -> Iterator[tuple[FakeClient, Session]]:
-    client = FakeClient(studio.url)
-    try:
-        (sess,) = studio.wait_for_sessions(1)
-        assert sess.state.wait_shown(timeout=60)
-        yield client, sess
-    finally:
-        client.close()
-        wait_until(lambda: not studio.sessions)
+    with fake_session(studio) as opened:
+        yield opened
 
 
 def wait_until(condition: Any, timeout: float = 20.0) -> bool:
