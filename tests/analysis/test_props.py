@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from studio.analysis.props import pair_clearance_m, prop_diameter_m, prop_overlap
@@ -75,6 +75,8 @@ unit = st.floats(-1.0, 1.0)
 def test_clearance_is_symmetric_scales_with_size_and_ignores_a_common_rotation(
         rows, diameter_m, k, q):
     positions = np.array([r[:3] for r in rows])
+    gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    assume(np.min(gaps[np.triu_indices(len(rows), 1)]) > 1e-3)  # two rotors never coincide
     axes = np.array([r[3:] for r in rows]) + np.array([0.0, 0.0, 1e-3])
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     c = pair_clearance_m(positions, axes, diameter_m)

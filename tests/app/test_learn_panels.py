@@ -196,6 +196,10 @@ def test_demonstrator_gizmos_drive_the_sliders(session: tuple[FakeClient, Sessio
 def test_design_code_box_load_and_refusal(session: tuple[FakeClient, Session]) -> None:
     client, sess = session
     share = _panel(sess, SharePanel)
+    deadline = time.monotonic() + 20  # the autoload script is sent as the tab opens
+    while not any("URLSearchParams" in s for s in _scripts(client)) \
+            and time.monotonic() < deadline:
+        time.sleep(0.02)
     assert any("URLSearchParams" in s for s in _scripts(client))  # the ?design= autoload
     wide = with_changes(sess.design, "airframe", cross_span_m=0.83)
     code = design_code(wide)
