@@ -120,6 +120,10 @@ class Session:
         """Shortcut for ``client.scene`` (per-client scene nodes)."""
         self.analysis: Any = None
         """Analysis bundle of the design being drawn (set before panels update)."""
+        self.reference: Design | None = None
+        """The pinned design A drawn with the design being drawn (set before panels update;
+        ``None``: nothing pinned). Panels draw it as an outline behind the design and keep
+        what they derived from it until it changes (it is computed once per pin)."""
         self._local = threading.local()
         self._lock = threading.RLock()
         self._messages: dict[str, str] = {}
@@ -133,6 +137,7 @@ class Session:
         """Accepted design, undo stack and render worker."""
         self._tabs: dict[str, viser.GuiTabHandle] = {}
         self._syncs: list[Callable[[Design, object], None]] = []
+        self._pin_syncs: list[Callable[[Design | None], None]] = []
         self._timers: dict[str, threading.Timer] = {}
         self.panels: list[Panel] = []
         """Panel instances of this session, in update order."""
@@ -213,16 +218,76 @@ class Session:
                        f"{part}); change the values back into a drawable range")
 
     def undo(self) -> bool:
-        """Undo the last change; ``False`` if there was none."""
+        """Undo the last change; ``False`` if there was none. The pinned design stays."""
+        return self._step(self.state.undo, "Nothing to undo.")
+
+    def redo(self) -> bool:
+        """Take the last undone change again; ``False`` if there was none."""
+        return self._step(self.state.redo, "Nothing to redo.")
+
+    def _step(self, step: Callable[[], Design | None], nothing: str) -> bool:
         with self._lock:
-            previous = self.state.undo()
-            if previous is None:
-                self.show_message("refusal", "Nothing to undo.", kind="info")
+            design = step()
+            if design is None:
+                self.show_message("refusal", nothing, kind="info")
                 return False
             self._succeeded()
             self.clear_message("refusal")
-            self.sync_widgets(previous)
+            self.sync_widgets(design)
             return True
+
+    # -- comparing with a pinned design A --------------------------------------------------
+
+    @property
+    def pinned(self) -> Design | None:
+        """The pinned design A (latest; :attr:`reference` is the one being drawn)."""
+        return self.state.reference
+
+    def pin(self, design: Design | None = None) -> bool:
+        """Pin ``design`` (default: the current design) as A, the reference the page draws
+        behind the design being edited (B). Not an undoable change; ``False`` if unchanged."""
+        with self._lock:
+            changed = self.state.pin(self.state.design if design is None else design)
+            self._pin_changed()
+            return changed
+
+    def unpin(self) -> bool:
+        """Stop comparing (A is dropped); ``False`` when nothing was pinned."""
+        with self._lock:
+            changed = self.state.pin(None)
+            self._pin_changed()
+            return changed
+
+    def swap(self) -> bool:
+        """Make A the design being edited (one undoable change) and pin the design that was
+        being edited as A; ``False`` (and nothing changes) when nothing is pinned or the
+        change is refused."""
+        with self._lock:
+            a, b = self.state.reference, self.state.design
+            if a is None:
+                self.show_message("refusal", "Nothing is pinned: pin a design as A first.",
+                                  kind="info")
+                return False
+            if a == b:
+                return False
+            if not self.propose(a, key=None, info=f"Swapped: editing “{a.name}”, "
+                                f"“{b.name}” pinned as A."):
+                return False
+            self.state.pin(b)
+            self._pin_changed()
+            return True
+
+    def _pin_changed(self) -> None:
+        for sync in self._pin_syncs:
+            try:
+                sync(self.state.reference)
+            except Exception:
+                traceback.print_exc()
+
+    def add_pin_sync(self, sync: Callable[[Design | None], None]) -> None:
+        """Register ``sync(pinned)``, called right after A is pinned, replaced or unpinned
+        (for widgets that show what is pinned; the drawing itself happens in ``update``)."""
+        self._pin_syncs.append(sync)
 
     def reset(self) -> bool:
         """Return to the design the session started with (undoable)."""
@@ -398,7 +463,9 @@ class Session:
             guard.close()
         self.panels = []
         self._syncs.clear()
+        self._pin_syncs.clear()
         self.analysis = None
+        self.reference = None
         self.timings.clear()
 
     # -- internals -----------------------------------------------------------------------
@@ -427,7 +494,7 @@ class Session:
         self._message_box = gui.add_html(_message_box_html(""))
         self.controls = Controls(self)
         self.controls.build()
-        self._status = gui.add_html(self._status_html(self.state.design, 0, None))
+        self._status = gui.add_html(self._status_html(self.state.design, 0, None, None))
         self._analysis_panel = gui.add_panel()
         self._analysis_panel.dock_left()
         self._analysis_panel.set_width(ANALYSIS_PANEL_WIDTH_PX)
@@ -442,15 +509,20 @@ class Session:
                 continue
             self.panels.append(panel)
 
-    def _status_html(self, design: Design, seq: int, seconds: float | None) -> str:
+    def _status_html(self, design: Design, seq: int, seconds: float | None,
+                     reference: Design | None) -> str:
         a = design.airframe
         digest = f"{hash(design) & 0xFFFFFFFF:08x}"  # in-process identity, cheap
         timing = "" if seconds is None else f" · last redraw {1000 * seconds:.1f} ms"
+        pinned = "" if reference is None else (
+            f"<br>compared with A = {html.escape(reference.name)} · "
+            f"n = {reference.airframe.rotor_count}, β = {reference.airframe.tilt_deg:g}°")
         return (
             f"<div id='studio-status' data-seq='{seq}' data-hash='{digest}' "
+            f"data-pinned='{'yes' if reference is not None else 'no'}' "
             f"style='font-size:0.75em;color:#666;padding:0 0.6em'>"
-            f"{html.escape(design.name)} · n = {a.rotor_count}, "
-            f"β = {a.tilt_deg:g}°{timing}</div>"
+            f"{'B = ' if reference is not None else ''}{html.escape(design.name)} · "
+            f"n = {a.rotor_count}, β = {a.tilt_deg:g}°{timing}{pinned}</div>"
         )
 
     def _render(self, design: Design, previous: Design | None) -> None:
@@ -458,6 +530,7 @@ class Session:
             return
         t0 = time.perf_counter()
         self.analysis = app_analysis.analyse(design)
+        self.reference = self.state.rendering_reference
         timings: dict[str, float] = {"analysis": time.perf_counter() - t0}
         failed: list[str] = []
         with self.client.atomic():
@@ -479,7 +552,7 @@ class Session:
                     self.clear_message(f"panel:{name}")
             last = self.state.records[-1].seconds if self.state.records else None
             seq = self.state.rendering_seq
-            self._status.content = self._status_html(design, seq, last)
+            self._status.content = self._status_html(design, seq, last, self.reference)
             self._succeeded(rendered_seq=seq)
         self.client.flush()
         timings["total"] = time.perf_counter() - t0

@@ -13,7 +13,11 @@ No viser here, so the logic is unit-tested without a browser.
   one on screen. While a render runs, further edits only replace the pending
   slot, so during a fast slider drag the stale intermediate designs are dropped
   and the last one is always shown.
-- Undo restores the accepted design before the last change. Consecutive edits of
+- A *reference* design A can be pinned beside the accepted design B (:meth:`pin`):
+  it is drawn with B (the render callback reads :attr:`rendering_reference`), and it is
+  not part of the undo history, so undo and redo change B and leave A pinned.
+- Undo restores the accepted design before the last change, redo takes an undone
+  change again (a new change clears what could be redone). Consecutive edits of
   the same control within ``merge_window_s`` (a slider drag, keys typed into the
   slider's own number box) count as one change; typed fields commit whole values
   and never merge (:mod:`studio.app.entries`).
@@ -110,6 +114,10 @@ class DesignState:
         self._merge_window_s = merge_window_s
         self._clock = clock
         self._undo: deque[Design] = deque(maxlen=undo_limit)
+        self._redo: deque[Design] = deque(maxlen=undo_limit)
+        self._reference: Design | None = None
+        self._shown_reference: Design | None = None
+        self._rendering_reference: Design | None = None
         self._last_key: str | None = None
         self._last_time = -float("inf")
         self._cond = threading.Condition()
@@ -159,6 +167,31 @@ class DesignState:
         with self._cond:
             return bool(self._undo)
 
+    @property
+    def can_redo(self) -> bool:
+        """True when there is an undone change to take again."""
+        with self._cond:
+            return bool(self._redo)
+
+    @property
+    def reference(self) -> Design | None:
+        """The pinned reference design A (``None``: nothing pinned)."""
+        with self._cond:
+            return self._reference
+
+    @property
+    def rendering_reference(self) -> Design | None:
+        """The reference being drawn with the design being rendered (read it inside the
+        render callback: it belongs to the same snapshot as the design)."""
+        with self._cond:
+            return self._rendering_reference
+
+    @property
+    def shown_reference(self) -> Design | None:
+        """The reference on screen."""
+        with self._cond:
+            return self._shown_reference
+
     # -- changing ------------------------------------------------------------------------
 
     def propose(
@@ -191,6 +224,7 @@ class DesignState:
             )
             if not merge:
                 self._undo.append(current)
+            self._redo.clear()
             self._last_key = key
             self._last_time = now
             self._set(new)
@@ -202,9 +236,32 @@ class DesignState:
             if not self._undo:
                 return None
             previous = self._undo.pop()
+            self._redo.append(self._design)
             self._last_key = None
             self._set(previous)
             return previous
+
+    def redo(self) -> Design | None:
+        """Take the last undone change again; ``None`` if there is none."""
+        with self._cond:
+            if not self._redo:
+                return None
+            again = self._redo.pop()
+            self._undo.append(self._design)
+            self._last_key = None
+            self._set(again)
+            return again
+
+    def pin(self, reference: Design | None) -> bool:
+        """Pin ``reference`` as design A (``None`` unpins); ``False`` when unchanged. Not an
+        undoable change: undo and redo keep the pin."""
+        with self._cond:
+            if reference == self._reference:
+                return False
+            self._reference = reference
+            self._seq += 1
+            self._cond.notify_all()
+            return True
 
     def reset(self) -> bool:
         """Return to :attr:`initial` (an undoable change)."""
@@ -255,11 +312,13 @@ class DesignState:
                 if self._closed:
                     return
                 design, seq, previous = self._design, self._seq, self._shown
+                reference = self._reference
                 self._rendering = True
                 self._rendering_seq = seq
+                self._rendering_reference = reference
             started = time.perf_counter()
             try:
-                if design != previous:
+                if design != previous or reference != self._shown_reference:
                     self._render(design, previous)
             except BaseException as exc:  # never let a render kill the worker
                 if self._on_error is not None:
@@ -272,6 +331,7 @@ class DesignState:
             elapsed = time.perf_counter() - started
             with self._cond:
                 self._shown, self._shown_seq = design, seq
+                self._shown_reference = reference
                 self._rendering = False
                 self.renders += 1
                 self.records.append(RenderRecord(seq=seq, seconds=elapsed, finished=time.time()))

@@ -20,6 +20,7 @@ from studio.analysis.wrench_set import hover_margins, wrench_set
 from studio.app.panels.constraints import ConstraintsPanel
 from studio.app.panels.readouts import forces_html
 from studio.app.polytope_labels import force_polygon_view, hover_torque_per_ratio, polygon_signs
+from studio.app.tables import table_text
 from studio.design import load, with_changes
 
 PROTOTYPE = load("prototype")
@@ -88,8 +89,7 @@ def test_readouts_and_hover_plot_name_the_same_forward(n: int, tilt: float) -> N
         assert plot_fwd == pytest.approx(fwd, rel=1e-6)
         assert plot_back == pytest.approx(back, rel=1e-6)
         html = forces_html(design, hover)
-        assert f"forward +x</td><td style='padding:0 6px;text-align:right;font-family:" \
-               f"monospace'>{fwd:.2f} N" in html
+        assert ["forward +x", f"{fwd:.2f} N"] in table_text(html)
         if abs(view.cp_forward - view.cp_backward) > 1e-6:
             assert (view.cp_forward > view.cp_backward) == (fwd > back)
         # the newton plot's forward/backward ratio is the polygon's √(c_p ratio)

@@ -9,6 +9,8 @@ depend on the rotor count alone, so their meshes are re-sent only when n changes
 
 from __future__ import annotations
 
+import html
+from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -23,6 +25,8 @@ from studio.app.polytope_labels import (
     force_polygon_view,
     hover_torque_per_ratio,
 )
+from studio.app.polytope_nodes import Ticks, edges, loop, triangles
+from studio.app.tables import Column, html_table
 from studio.design import Design
 
 if TYPE_CHECKING:
@@ -40,65 +44,12 @@ FORCE_X_LABEL = "← backward (−x) · forward effort (+x) →, ratio to u′�
 design's effort axis u′₁ points backward)."""
 FORCE_Y_LABEL = "lateral effort, left (+y) ↑, ratio to u′₃"
 """y-axis label of the force polygon."""
+REFERENCE_RGB = (90, 90, 90)
+"""Colour of the pinned design A's outlines in the 3D scene."""
+REFERENCE_STROKE = "#616161"
+"""Colour of the pinned design A's outlines in the charts (dashed)."""
 AXIS_LABELS: dict[str, str] = {"Fx": "F_x", "Fy": "F_y", "Fz": "F_z", "tau_x": "τ_x",
                                "tau_y": "τ_y", "tau_z": "τ_z"}
-
-
-def _triangles(vertices: np.ndarray, facets: tuple[tuple[int, ...], ...]) -> np.ndarray:
-    tris = [(f[0], f[j], f[j + 1]) for f in facets for j in range(1, len(f) - 1)]
-    return np.asarray(tris, dtype=np.uint32).reshape(-1, 3)
-
-
-def _edges(vertices: np.ndarray, facets: tuple[tuple[int, ...], ...]) -> np.ndarray:
-    seen: set[tuple[int, int]] = set()
-    for f in facets:
-        for j in range(len(f)):
-            a, b = f[j], f[(j + 1) % len(f)]
-            seen.add((min(a, b), max(a, b)))
-    return np.array([[vertices[a], vertices[b]] for a, b in sorted(seen)], dtype=float)
-
-
-def _loop(vertices: np.ndarray) -> np.ndarray:
-    v = np.asarray(vertices, dtype=float)
-    return np.stack([v, np.roll(v, -1, axis=0)], axis=1)
-
-
-class _Ticks:
-    """Tick marks (one line-segments node) and a reusable pool of tick labels."""
-
-    def __init__(self, session: Session, base: str, color: tuple[int, int, int],
-                 visible: bool) -> None:
-        self._scene = session.scene
-        self._base = base
-        self.lines = self._scene.add_line_segments(f"{base}/ticks", np.zeros((1, 2, 3)), color,
-                                                   thickness=0.003, visible=visible)
-        self.labels: list[Any] = []
-        self.visible = visible
-        self._count = 0
-
-    def set(self, segments: np.ndarray, labels: list[tuple[str, np.ndarray]]) -> None:
-        self.lines.points = segments
-        for j, (text, position) in enumerate(labels):
-            if j < len(self.labels):
-                node = self.labels[j]
-                if node.text != text:
-                    node.text = text
-                if not np.allclose(node.position, position):
-                    node.position = position
-                node.visible = self.visible
-            else:
-                self.labels.append(self._scene.add_label(
-                    f"{self._base}/tick_{j}", text, position=position, font_screen_scale=0.6,
-                    visible=self.visible))
-        for node in self.labels[len(labels):]:
-            node.visible = False
-        self._count = len(labels)
-
-    def show(self, visible: bool) -> None:
-        self.visible = visible
-        self.lines.visible = visible
-        for j, node in enumerate(self.labels):
-            node.visible = visible and j < self._count
 
 
 class ConstraintsPanel:
@@ -114,9 +65,13 @@ class ConstraintsPanel:
         self._force_vertices: np.ndarray | None = None
         self._force_scale = 1.0
         self._force_box: layout.Box | None = None
-        self._attitude_ticks: _Ticks | None = None
-        self._force_ticks: _Ticks | None = None
+        self._force_a: Any = None
+        self._force_reference: Design | None = None
+        self._attitude_ticks: Ticks | None = None
+        self._force_ticks: Ticks | None = None
         self._tick_key: Any = None
+        self._reference: Design | None = None
+        self._attitude_key: Any = None
         self.layout: layout.SceneLayout | None = None
         """Where the polytopes were last placed (see :mod:`studio.app.layout`)."""
 
@@ -125,7 +80,7 @@ class ConstraintsPanel:
         x0 = np.array([0.0, 1.0])
         with session.tab("Constraints"):
             self.force_plot = gui.add_uplot(
-                tuple([x0] * 9),
+                tuple([x0] * 11),
                 (
                     {"label": "u′₁/u′₃"},
                     plots.series("force polygon", "#1f77b4", width=2.0),
@@ -134,6 +89,7 @@ class ConstraintsPanel:
                         plots.series(f"c_p = {label}", "#999999", dash=[4, 3], width=1.0),
                         plots.series(f"c_p = {label} (lower)", "#999999", dash=[4, 3],
                                      width=1.0))],
+                    *_reference_series("A's force polygon"),
                 ),
                 title="Force polygon (Eq 4.9, 4.13) with c_p = ½, ⅔, 2 (Fig 4.1)",
                 aspect=1.0, legend={"show": False}, scales=plots.scales(),
@@ -145,13 +101,14 @@ class ConstraintsPanel:
             self.yaw_ratio.on_update(session.guarded(
                 lambda _e: self._draw_slice(session, session.state.shown or session.design)))
             self.slice_plot = gui.add_uplot(
-                tuple([x0] * 5),
+                tuple([x0] * 7),
                 (
                     {"label": "u′₄/u′₃"},
                     plots.series("slice at this yaw ratio", "#000000", width=2.0),
                     plots.series("slice (lower edge)", "#000000", width=2.0),
                     plots.series("zero-yaw slice", "#9e9e9e", dash=[4, 3]),
                     plots.series("zero-yaw slice (lower)", "#9e9e9e", dash=[4, 3]),
+                    *_reference_series("A's slice at this yaw ratio"),
                 ),
                 title="Roll/pitch slice of the attitude polytope", aspect=1.0,
                 legend={"show": False}, scales=plots.scales(),
@@ -161,13 +118,14 @@ class ConstraintsPanel:
             self.show_attitude.on_update(session.guarded(lambda _e: self._visibility()))
             gui.add_markdown(notes.ATTITUDE)
             self.hover_plot = gui.add_uplot(
-                tuple([x0] * 4),
+                tuple([x0] * 6),
                 (
                     {"label": "F_x (N)"},
                     plots.series("forces at hover thrust", "#6a1b9a", width=2.0),
                     plots.series("(lower edge)", "#6a1b9a", width=2.0),
                     plots.series("hover point", "#000000", points=True, size=9,
                                  show_line=False),
+                    *_reference_series("A's forces at hover thrust"),
                 ),
                 title="Planar force available while hovering (N, zero torque)", aspect=1.0,
                 legend={"show": False}, scales=plots.scales(),
@@ -182,6 +140,8 @@ class ConstraintsPanel:
             node.visible = self.show_attitude.value
         for node in self._force_nodes:
             node.visible = self.show_force_set.value
+        if self._force_a is not None:
+            self._force_a.visible = self.show_force_set.value and self._reference is not None
         if self._attitude_ticks is not None:
             self._attitude_ticks.show(self.show_attitude.value)
         if self._force_ticks is not None:
@@ -194,7 +154,9 @@ class ConstraintsPanel:
             self._attitude_nodes[0].remove()  # the frame: its children go with it
         poly = attitude_polytope(design)
         v = np.asarray(poly.vertices, dtype=float)
-        extent = float(np.max(np.abs(v))) or 1.0
+        ref = None if self._reference is None else attitude_polytope(self._reference)
+        extent = max(float(np.max(np.abs(v))),
+                     0.0 if ref is None else float(np.max(np.abs(ref.vertices)))) or 1.0
         self._scale = ATTITUDE_SIZE_M / (2 * extent)
         self._yaw_limit = float(poly.extent([0.0, 0.0, 1.0]))
         drawn = v * self._scale
@@ -205,9 +167,9 @@ class ConstraintsPanel:
         nodes = [
             scene.add_frame(base, show_axes=False, visible=visible),
             scene.add_mesh_simple(f"{base}/faces", drawn.astype(np.float32),
-                                  _triangles(drawn, poly.facets), color=(0, 188, 212),
+                                  triangles(drawn, poly.facets), color=(0, 188, 212),
                                   opacity=0.25, side="double", visible=visible),
-            scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
+            scene.add_line_segments(f"{base}/edges", edges(drawn, poly.facets),
                                     (0, 120, 140), thickness=0.004, visible=visible),
             scene.add_line_segments(
                 f"{base}/axes", reach * np.array([[[-1, 0, 0], [1, 0, 0]],
@@ -225,7 +187,11 @@ class ConstraintsPanel:
                             position=(0, 0, reach + 0.1), font_screen_scale=0.8,
                             anchor="bottom-center", visible=visible),
         ]
-        self._attitude_ticks = _Ticks(session, base, (0, 120, 140), visible)
+        if ref is not None:  # A's outline, at B's scale (one scale for both)
+            nodes.append(scene.add_line_segments(
+                f"{base}/reference_a", edges(np.asarray(ref.vertices) * self._scale, ref.facets),
+                REFERENCE_RGB, thickness=0.003, visible=visible))
+        self._attitude_ticks = Ticks(session, base, (0, 120, 140), visible)
         self._tick_key = None
         self._slice_node = scene.add_line_segments(
             f"{base}/slice", np.zeros((1, 2, 3)), (0, 0, 0), thickness=0.008, visible=visible)
@@ -240,14 +206,18 @@ class ConstraintsPanel:
         yaw = float(self.yaw_ratio.value)
         cut = attitude_slice(design, yaw)
         zero = attitude_slice(design, 0.0)
-        extent = 1.1 * float(np.max(np.abs(attitude_polytope(design).vertices[:, :2])))
-        polys = [p.vertices for p in (cut, zero) if p is not None]
+        reference = self._reference
+        ref = None if reference is None else attitude_slice(reference, yaw)
+        extent = 1.1 * max(float(np.max(np.abs(attitude_polytope(d).vertices[:, :2])))
+                           for d in (design, reference) if d is not None)
+        polys = [p.vertices for p in (cut, zero, ref) if p is not None]
         grid = plots.polygon_grid(polys, [], extent=extent)
         nan = np.full(grid.shape, np.nan)
         cu, cl = plots.polygon_series(cut.vertices, grid) if cut is not None else (nan, nan)
         zu, zl = plots.polygon_series(zero.vertices, grid) if zero is not None else (nan, nan)
+        au, al = plots.polygon_series(ref.vertices, grid) if ref is not None else (nan, nan)
         with session.client.atomic():
-            self.slice_plot.data = (grid, cu, cl, zu, zl)
+            self.slice_plot.data = (grid, cu, cl, zu, zl, au, al)
             plots.set_scales(self.slice_plot,
                              plots.scales(x=(-extent, extent), y=(-extent, extent)))
             if cut is None:
@@ -261,7 +231,7 @@ class ConstraintsPanel:
                     f"font-size:0.82em'>Slice at u′₆/u′₃ = {yaw:+.2f}: a polygon with "
                     f"<b>{cut.edges}</b> sides (zero yaw: {zero.edges if zero else 0}).</div>")
                 pts = np.column_stack([cut.vertices, np.full(cut.edges, yaw)]) * self._scale
-                self._slice_node.points = _loop(pts)
+                self._slice_node.points = loop(pts)
                 self._slice_node.visible = self.show_attitude.value
         session.client.flush()
 
@@ -278,23 +248,25 @@ class ConstraintsPanel:
         ws = wrench_set(design)
         hover = hover_margins(design)
         _margins_html(ws, hover)
-        force_set = ws.force_set_at_zero_torque
-        if force_set is not None:
-            h = np.asarray(force_set.halfspaces, dtype=float)
-            polygon_from_halfspaces(
-                np.column_stack([h[:, 0], h[:, 1], h[:, 2] * float(hover.wrench[2]) + h[:, 3]]),
-                axes=("Fx", "Fy"))
+        hover_force_cut(design)
 
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         n = design.airframe.rotor_count
+        reference = getattr(session, "reference", None)
+        pinned = reference != self._reference
+        self._reference = reference
         view = force_polygon_view(design)
         force_key = (n, None if view is None else view.signs)
-        if force_key != self._force_key:
+        if force_key != self._force_key or pinned:
             self._force_key = force_key
             self._draw_force_polygon(design)
-        if n != self._n:
+        attitude_key = (n, None if reference is None else reference.airframe.rotor_count)
+        if attitude_key != self._attitude_key:
+            self._attitude_key = attitude_key
             self._n = n
             self._rebuild_attitude(session, design)
+            self._draw_slice(session, design)
+        elif pinned:
             self._draw_slice(session, design)
         self._draw_wrench_set(session, design)
         self._place(design)
@@ -334,24 +306,19 @@ class ConstraintsPanel:
         weight = float(hover.wrench[2])
         self.margins.content = _margins_html(ws, hover)
         poly = ws.force_set_at_zero_torque
-        if poly is None:
+        cut = hover_force_cut(design)
+        ref = None if self._reference is None else hover_force_cut(self._reference)
+        shown = [c.vertices for c in (cut, ref) if c is not None]
+        if not shown:
             nan = np.array([np.nan, np.nan])
-            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan)
-            self._set_force_mesh(session, None, weight)
-            return
-        h = np.asarray(poly.halfspaces, dtype=float)
-        cut = polygon_from_halfspaces(
-            np.column_stack([h[:, 0], h[:, 1], h[:, 2] * weight + h[:, 3]]),
-            axes=("Fx", "Fy"))
-        if cut is None:
-            nan = np.array([np.nan, np.nan])
-            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan)
+            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan, nan, nan)
         else:
-            extent = 1.15 * float(np.max(np.abs(cut.vertices)))
-            grid = plots.polygon_grid([cut.vertices, np.zeros((1, 2))], [], extent=extent,
-                                      samples=81)
-            up, low = plots.polygon_series(cut.vertices, grid)
-            self.hover_plot.data = (grid, up, low, plots.marker(grid, 0.0, 0.0))
+            extent = 1.15 * max(float(np.max(np.abs(v))) for v in shown)
+            grid = plots.polygon_grid([*shown, np.zeros((1, 2))], [], extent=extent, samples=81)
+            nan = np.full(grid.shape, np.nan)
+            up, low = plots.polygon_series(cut.vertices, grid) if cut is not None else (nan, nan)
+            au, al = plots.polygon_series(ref.vertices, grid) if ref is not None else (nan, nan)
+            self.hover_plot.data = (grid, up, low, plots.marker(grid, 0.0, 0.0), au, al)
             plots.set_scales(self.hover_plot,
                              plots.scales(x=(-extent, extent), y=(-extent, extent)))
         self._set_force_mesh(session, poly, weight)
@@ -365,12 +332,18 @@ class ConstraintsPanel:
                 self._force_nodes[0].remove()  # the frame: its children go with it
                 self._force_nodes = []
                 self._force_ticks = None
+                self._force_a = None
             return
+        reference = self._reference
+        ref = None if reference is None else wrench_set(reference).force_set_at_zero_torque
         same = (self._force_vertices is not None and self._force_nodes
                 and vertices.shape == self._force_vertices.shape
-                and np.allclose(vertices, self._force_vertices, rtol=0, atol=1e-9))
-        if not same:
-            self._force_scale = FORCE_SET_HEIGHT_M / max(float(np.max(np.abs(vertices))), 1e-9)
+                and np.allclose(vertices, self._force_vertices, rtol=0, atol=1e-9)
+                and reference == self._force_reference)
+        if not same:  # one scale (m per N) for B and A, fitting the larger of them
+            largest = max(float(np.max(np.abs(vertices))),
+                          0.0 if ref is None else float(np.max(np.abs(ref.vertices))))
+            self._force_scale = FORCE_SET_HEIGHT_M / max(largest, 1e-9)
         scale = self._force_scale
         hover = np.array([0.0, 0.0, weight * scale])
         text = f"hover m·g = {weight:.1f} N"
@@ -378,10 +351,11 @@ class ConstraintsPanel:
             _, mesh, lines, dot, label, _ = self._force_nodes
             if not same:  # same nodes, new geometry: no node is re-created
                 drawn = (vertices * scale).astype(np.float32)
-                mesh.vertices, mesh.faces = drawn, _triangles(drawn, poly.facets)
-                lines.points = _edges(drawn, poly.facets)
+                mesh.vertices, mesh.faces = drawn, triangles(drawn, poly.facets)
+                lines.points = edges(drawn, poly.facets)
                 self._force_vertices = vertices
-                self._set_force_ticks(vertices, scale)
+                self._set_reference_force_set(session, ref, scale)
+                self._set_force_ticks(vertices, scale, ref)
             dot.position = hover
             label.position = hover + np.array([0.03, 0.0, 0.03])
             if label.text != text:
@@ -394,10 +368,10 @@ class ConstraintsPanel:
         visible = self.show_force_set.value
         self._force_nodes = [
             scene.add_frame(base, show_axes=False, visible=visible),
-            scene.add_mesh_simple(f"{base}/faces", drawn, _triangles(drawn, poly.facets),
+            scene.add_mesh_simple(f"{base}/faces", drawn, triangles(drawn, poly.facets),
                                   color=(156, 39, 176), opacity=0.22, side="double",
                                   visible=visible),
-            scene.add_line_segments(f"{base}/edges", _edges(drawn, poly.facets),
+            scene.add_line_segments(f"{base}/edges", edges(drawn, poly.facets),
                                     (106, 27, 154), thickness=0.004, visible=visible),
             scene.add_icosphere(f"{base}/hover", radius=0.02, color=(0, 0, 0),
                                 position=hover, visible=visible),
@@ -408,26 +382,50 @@ class ConstraintsPanel:
                             position=(0.0, 0.0, -0.08), font_screen_scale=0.8,
                             anchor="top-center", visible=visible),
         ]
-        self._force_ticks = _Ticks(session, base, (106, 27, 154), visible)
-        self._set_force_ticks(vertices, scale)
+        self._force_ticks = Ticks(session, base, (106, 27, 154), visible)
+        self._force_a = None
+        self._set_reference_force_set(session, ref, scale)
+        self._set_force_ticks(vertices, scale, ref)
 
-    def _set_force_ticks(self, vertices: np.ndarray, scale: float) -> None:
-        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    def _set_reference_force_set(self, session: Session, ref: Any, scale: float) -> None:
+        """A's force set at zero torque as an outline in B's frame and scale."""
+        self._force_reference = self._reference
+        node = self._force_a
+        if ref is None:
+            if node is not None:
+                node.visible = False
+            return
+        segments = edges(np.asarray(ref.vertices, dtype=float) * scale, ref.facets)
+        if node is None:
+            self._force_a = session.scene.add_line_segments(
+                "/constraints/force_set/reference_a", segments, REFERENCE_RGB, thickness=0.003,
+                visible=self.show_force_set.value)
+        else:
+            node.points = segments
+            node.visible = self.show_force_set.value
+
+    def _set_force_ticks(self, vertices: np.ndarray, scale: float, ref: Any = None) -> None:
+        both = vertices if ref is None else np.vstack([vertices, ref.vertices])
+        lo, hi = both.min(axis=0), both.max(axis=0)
         lo[2] = min(lo[2], 0.0)
-        self._force_box = layout.force_set_box(vertices * scale)
+        self._force_box = layout.force_set_box(both * scale)
         if self._force_ticks is not None:
             self._force_ticks.set(*axis_ticks(lo, hi, scale, ("N", "N", "N")))
 
     def _draw_force_polygon(self, design: Design) -> None:
         view = force_polygon_view(design)
+        ref_view = None if self._reference is None else force_polygon_view(self._reference)
         radii = [float(np.sqrt(c)) for _, c in POWER_FACTORS]
         verts = None if view is None else view.vertices
-        extent = 1.1 * max(max(radii), 0.0 if verts is None else float(np.max(np.abs(verts))))
-        grid = plots.polygon_grid([] if verts is None else [verts], radii, extent=extent)
+        ref = None if ref_view is None else ref_view.vertices
+        polys = [v for v in (verts, ref) if v is not None]
+        extent = 1.1 * max([*radii, *(float(np.max(np.abs(v))) for v in polys)])
+        grid = plots.polygon_grid(polys, radii, extent=extent)
         nan = np.full(grid.shape, np.nan)
         pu, pl = plots.polygon_series(verts, grid) if verts is not None else (nan, nan)
+        au, al = plots.polygon_series(ref, grid) if ref is not None else (nan, nan)
         circles = [s for r in radii for s in plots.circle_series(r, grid)]
-        self.force_plot.data = (grid, pu, pl, *circles)
+        self.force_plot.data = (grid, pu, pl, *circles, au, al)
         plots.set_scales(self.force_plot, plots.scales(x=(-extent, extent), y=(-extent, extent)))
         if view is None:
             text = ("This design has no independent planar force (a parallel or under-actuated "
@@ -436,8 +434,36 @@ class ConstraintsPanel:
         else:
             text = view.caption
             signs = f" data-signs='{view.signs[0]},{view.signs[1]}'"
+        if self._reference is not None:
+            text += (" <span style='color:#616161'>Grey dashed: A (" +
+                     html.escape(self._reference.name) + ")" +
+                     ("" if ref is not None else " has no force polygon") + ".</span>")
         self.force_info.content = (f"<div id='studio-force-polygon'{signs} style='padding:0 0.6em;"
                                    f"font-size:0.82em'>{text}</div>")
+
+
+MARGIN_COLUMNS = (Column("axis"), Column("+", "right", mono=True, nowrap=True),
+                  Column("−", "right", mono=True, nowrap=True))
+"""Columns of the hover-margin table: extra wrench along +axis and along −axis."""
+
+
+def _reference_series(label: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The two chart series (upper and lower chain) of a pinned design A's outline."""
+    return (plots.series(label, REFERENCE_STROKE, dash=[6, 4], width=1.5),
+            plots.series(f"{label} (lower edge)", REFERENCE_STROKE, dash=[6, 4], width=1.5))
+
+
+@lru_cache(maxsize=64)
+def hover_force_cut(design: Design) -> Any:
+    """The planar forces (Fx, Fy) (N) available while holding the hover thrust with zero
+    torque — the slice of the zero-torque force set at F_z = m·g — or ``None``."""
+    poly = wrench_set(design).force_set_at_zero_torque
+    if poly is None:
+        return None
+    h = np.asarray(poly.halfspaces, dtype=float)
+    weight = float(hover_margins(design).wrench[2])
+    return polygon_from_halfspaces(
+        np.column_stack([h[:, 0], h[:, 1], h[:, 2] * weight + h[:, 3]]), axes=("Fx", "Fy"))
 
 
 def _margins_html(ws: Any, hover: Any) -> str:
@@ -448,12 +474,8 @@ def _margins_html(ws: Any, hover: Any) -> str:
         def cell(v: float, unit: str = unit) -> str:
             return "—" if not np.isfinite(v) else f"{v:.2f} {unit}"
 
-        rows.append(
-            f"<tr><td style='padding:0 6px'>{AXIS_LABELS[axis]}</td>"
-            f"<td style='padding:0 6px;text-align:right;font-family:monospace'>"
-            f"+{cell(float(hover.margins_plus[k]))}</td>"
-            f"<td style='padding:0 6px;text-align:right;font-family:monospace'>"
-            f"−{cell(float(hover.margins_minus[k]))}</td></tr>")
+        rows.append((AXIS_LABELS[axis], cell(float(hover.margins_plus[k])),
+                     cell(float(hover.margins_minus[k]))))
     state = ("hover is feasible" if hover.feasible else
              "hover is inside the set (not with the minimum-norm speeds)"
              if hover.in_attainable_set else "hover is NOT attainable")
@@ -463,6 +485,4 @@ def _margins_html(ws: Any, hover: Any) -> str:
     return (
         "<div id='studio-margins' style='padding:0 0.6em;font-size:0.8em'>"
         f"<b>Hover margins</b> (extra wrench on top of hover, 0 ≤ ω ≤ ω_max; {state})"
-        "<table style='border-collapse:collapse'><tr style='color:#666'><td>axis</td>"
-        "<td style='text-align:right'>+</td><td style='text-align:right'>−</td></tr>"
-        + "".join(rows) + "</table>" + note + "</div>")
+        + html_table(MARGIN_COLUMNS, rows) + note + "</div>")

@@ -16,6 +16,7 @@ import numpy as np
 from studio.analysis.compensation import DEFAULT_SPAN_CLASSES_M, cross_span_compensation, isoclines
 from studio.analysis.efficiency import efficiency, efficiency_curves, table63_reading
 from studio.app import notes, plots
+from studio.app.tables import Column, html_table
 from studio.design import Design
 
 if TYPE_CHECKING:
@@ -39,6 +40,8 @@ def _relation_label(sign_relation: int) -> str:
     return "sgn α = q₁" if sign_relation > 0 else "sgn α = −q₁"
 
 
+TABLE_COLUMNS = (Column("quantity"), Column("value", "right", mono=True, nowrap=True))
+"""Columns of the table of current values."""
 STATIC_LEGEND: dict[str, Any] = {"live": False}
 NO_HOVER_DOTS: dict[str, Any] = {"points": {"show": False}}
 """uPlot legend and cursor options of every efficiency chart: the legend is a key of line
@@ -184,15 +187,12 @@ class EfficiencyPanel:
             ("L_i exact, this relation (Eq 4.17)",
              "—" if comp.exact_for_design_m is None else f"{comp.exact_for_design_m:.4f} m"),
         ]
-        body = "".join(
-            f"<tr><td style='padding:1px 6px'>{html.escape(k)}</td>"
-            f"<td style='padding:1px 6px;text-align:right;font-family:monospace'>"
-            f"{html.escape(v)}</td></tr>" for k, v in rows)
         return (
             "<div id='studio-efficiency' style='font-size:0.82em;padding:0 0.5em'>"
             f"<div>This design: {_relation_label(a.alpha_sign * a.spin_q1)}, β = {a.tilt_deg:g}°,"
             f" L_i = {a.cross_span_m:g} m, L_j = {a.comparator_span_m:g} m, "
             f"d/b = {1000 * design.drag_to_thrust_m:.4g} mm</div>"
-            f"<table style='border-collapse:collapse;width:100%'>{body}</table>"
+            + html_table(TABLE_COLUMNS, [(html.escape(k), html.escape(v)) for k, v in rows],
+                         header=False, full_width=True) +
             "<div style='color:#666'>Table 6.3 puts L_i in the drag term and swaps its yaw "
             "headers; the studio follows Eq 4.5/4.16 (SPEC-NOTES erratum 2).</div></div>")

@@ -17,6 +17,7 @@ from studio.analysis.props import prop_overlap
 from studio.analysis.summary import condition_number_text
 from studio.analysis.wrench_set import HoverMargins, hover_margins
 from studio.app import meshes, notes
+from studio.app.tables import Column, html_table
 from studio.conventions import GRAVITY_M_S2, spin_name
 from studio.design import Design
 from studio.geometry import rotor_geometry
@@ -61,6 +62,17 @@ def _bar(fraction: float) -> str:
             f"border-radius:3px'></div></div>")
 
 
+HOVER_COLUMNS = (Column("#", "right"), Column("spin", nowrap=True),
+                 Column("rad/s", "right", mono=True), Column("of ω_max", "right", mono=True),
+                 Column("", width="40%"))
+"""Columns of the hover-speed table."""
+FORCE_COLUMNS = (Column("direction"), Column("force", "right", mono=True))
+"""Columns of the planar-force table."""
+COMPENSATION_COLUMNS = (Column("span"), Column("L_i", "right", mono=True, nowrap=True),
+                        Column("ε_τ", "right", mono=True, nowrap=True))
+"""Columns of the cross-span compensation table."""
+
+
 def hover_html(design: Design, hover: HoverMargins) -> str:
     """Per-rotor hover speed as a fraction of ω_max (with spin direction)."""
     geometry = rotor_geometry(design)
@@ -71,22 +83,16 @@ def hover_html(design: Design, hover: HoverMargins) -> str:
         q = int(geometry.spin[i])
         rgb = meshes.spin_rgb(q)
         arrow = "↺" if q < 0 else "↻"
-        w = frac * wmax
-        rows.append(
-            f"<tr><td style='padding:0 4px'>{i + 1}</td>"
-            f"<td style='padding:0 4px;color:rgb{rgb};font-weight:600' "
-            f"title='{spin_name(q)}'>{arrow} {spin_name(q).upper()}</td>"
-            f"<td style='padding:0 4px;text-align:right;font-family:monospace'>{w:.0f}</td>"
-            f"<td style='padding:0 4px;text-align:right;font-family:monospace'>"
-            f"{100 * frac:.1f}%</td><td style='width:40%'>{_bar(frac)}</td></tr>")
+        rows.append((
+            str(i + 1),
+            f"<span style='color:rgb{rgb};font-weight:600' title='{spin_name(q)}'>"
+            f"{arrow} {spin_name(q).upper()}</span>",
+            f"{frac * wmax:.0f}", f"{100 * frac:.1f}%", _bar(frac)))
     return (
         "<div id='studio-hover' style='padding:0 0.5em;font-size:0.8em'>"
         "<b>Hover speed of each rotor</b> (minimum-norm, ω² = A⁺·Γ_hover) as a share of "
         f"ω_max = {wmax:g} rad/s"
-        "<table style='width:100%;border-collapse:collapse'><tr style='color:#666'>"
-        "<td>#</td><td>spin</td><td style='text-align:right'>rad/s</td>"
-        "<td style='text-align:right'>of ω_max</td><td></td></tr>"
-        + "".join(rows) + "</table>" + _feasibility(hover) + "</div>")
+        + html_table(HOVER_COLUMNS, rows, full_width=True) + _feasibility(hover) + "</div>")
 
 
 def _feasibility(hover: HoverMargins) -> str:
@@ -108,15 +114,13 @@ def forces_html(design: Design, hover: HoverMargins) -> str:
     def cell(v: float) -> str:
         return "out of reach" if not math.isfinite(v) else f"{v:.2f} N"
 
-    body = "".join(
-        f"<tr><td style='padding:0 6px'>{html.escape(k)}</td><td style='padding:0 6px;"
-        f"text-align:right;font-family:monospace'>{cell(v)}</td></tr>" for k, v in rows)
     weight = design.body.mass_kg * GRAVITY_M_S2
     return (
         "<div id='studio-forces' style='padding:0.3em 0.5em;font-size:0.8em'>"
         "<b>Largest planar force at hover</b> (weight m·g = "
         f"{weight:.2f} N held, zero torque, 0 ≤ ω ≤ ω_max)"
-        f"<table style='border-collapse:collapse'>{body}</table></div>")
+        + html_table(FORCE_COLUMNS, [(html.escape(k), cell(v)) for k, v in rows], header=False)
+        + "</div>")
 
 
 def compensation_html(design: Design) -> str:
@@ -125,22 +129,19 @@ def compensation_html(design: Design) -> str:
     a = design.airframe
     exact = comp.exact_for_design_m
     rows = [
-        ("design span L_i", f"{a.cross_span_m:.4f} m",
-         f"ε_τ = {comp.epsilon_tau_at_design_span:.4f}"),
+        ("design span", f"{a.cross_span_m:.4f} m", f"{comp.epsilon_tau_at_design_span:.4f}"),
         ("approximate L_j/cos β (Eq 4.18)", f"{comp.approximate_m:.4f} m",
-         f"ε_τ = {comp.epsilon_tau_at_approximate:.4f}"),
+         f"{comp.epsilon_tau_at_approximate:.4f}"),
         ("exact, this sign relation (Eq 4.17)",
-         "—" if exact is None else f"{exact:.4f} m", "ε_τ = 1"),
-        ("exact, both signs", f"{comp.exact_m[0]:.4f} / {comp.exact_m[1]:.4f} m", ""),
+         "—" if exact is None else f"{exact:.4f} m", "1"),
+        ("exact for sgn α = q₁", f"{comp.exact_m[0]:.4f} m", "1"),
+        ("exact for sgn α = −q₁", f"{comp.exact_m[1]:.4f} m", "1"),
     ]
-    body = "".join(
-        f"<tr><td style='padding:0 6px'>{html.escape(k)}</td><td style='padding:0 6px;"
-        f"text-align:right;font-family:monospace'>{html.escape(v)}</td>"
-        f"<td style='padding:0 6px;color:#555'>{html.escape(e)}</td></tr>" for k, v, e in rows)
     return (
         "<div id='studio-compensation' style='padding:0.3em 0.5em;font-size:0.8em'>"
         f"<b>Cross-span compensation</b> against L_j = {a.comparator_span_m:g} m"
-        f"<table style='border-collapse:collapse'>{body}</table></div>")
+        + html_table(COMPENSATION_COLUMNS,
+                     [tuple(html.escape(c) for c in row) for row in rows]) + "</div>")
 
 
 class ReadoutsPanel:
