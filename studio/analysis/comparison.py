@@ -30,7 +30,8 @@ from studio.design import Design
 
 GROUPS: tuple[str, ...] = ("Design", "Actuation", "Hover", "Largest planar force at hover",
                            "Hover margins", "Cross-span compensation", "Efficiency")
-"""Groups of :func:`readings`, in display order."""
+"""Groups of :func:`readings`, in display order ("Hover margins": F_z and the torques; the
+planar margins are the group before)."""
 
 KINDS: tuple[str, ...] = ("number", "count", "yes/no", "sign")
 """How a reading's value is meant: a real number, an integer, 1.0/0.0 for yes/no, ±1."""
@@ -170,6 +171,8 @@ def readings(design: Design) -> tuple[Reading, ...]:
         out.append(Reading(f"force.{key}_n", "Largest planar force at hover", label,
                            hover.margin(axis, sign), "N"))
     for k, axis in enumerate(WRENCH_AXES):
+        if axis in ("Fx", "Fy"):  # the planar forces above
+            continue
         unit = "N" if k < 3 else "N·m"
         out.append(Reading(f"margin.{axis}.plus", "Hover margins", f"{AXIS_NAMES[axis]} +",
                            float(hover.margins_plus[k]), unit))

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from studio.app.compare import CompareControls
 from studio.app.downloads import Downloads, design_file_name
 from studio.app.entries import (
     IDLE_COMMIT_S,
@@ -322,6 +323,9 @@ class Controls:
             self.preset.on_update(self._leaving(self._load_preset))
             self.undo_button = gui.add_button("Undo last change", icon="arrow-back-up")
             self.undo_button.on_click(self._leaving(lambda _e: self.session.undo()))
+            self.redo_button = gui.add_button("Redo", icon="arrow-forward-up",
+                                              hint="Take the last undone change again")
+            self.redo_button.on_click(self._leaving(lambda _e: self.session.redo()))
             self.reset_button = gui.add_button("Reset to start design", icon="restore")
             self.reset_button.on_click(self._leaving(lambda _e: self.session.reset()))
             self.upload = gui.add_upload_button("Upload design (.toml)", icon="upload",
@@ -330,6 +334,8 @@ class Controls:
             self.upload_guard = UploadGuard(s, self.upload)
             self.download = gui.add_button("Download design (.toml)", icon="download")
             self.download.on_click(self._leaving(self._download))
+        self.compare = CompareControls(s)
+        self.compare.build(leaving=self._leaving)
         self.downloads = Downloads(s)
         self.downloads.build()
         self._set_visibility(d)

@@ -71,6 +71,10 @@ def design_file_name(design: Any) -> str:
     return f"{bundle_name(design)}.toml"
 
 
+DESIGN_CHOICES = ("B — the design being edited", "A — the pinned design")
+"""What "Download export" exports while a design is pinned."""
+
+
 class Downloads:
     """The "Export for flight controllers" folder of the design panel."""
 
@@ -93,15 +97,32 @@ class Downloads:
                 "Format", tuple(names), initial_value="mixer" if "mixer" in names else names[0],
                 hint="; ".join(f"{n}: {FORMAT_DESCRIPTIONS.get(n, '')}".rstrip(": ")
                                for n in names))
+            self.which = gui.add_dropdown(
+                "Design", DESIGN_CHOICES, initial_value=DESIGN_CHOICES[0], visible=False,
+                hint="While a design A is pinned: export the design being edited (B) or A")
             self.button = gui.add_button("Download export", icon="file-download")
             self.button.on_click(self.session.guarded(lambda _e: self._start()))
+        self.session.add_pin_sync(self._pinned)
         return True
+
+    def _pinned(self, pinned: Any) -> None:
+        with self.session.syncing_widgets():
+            self.which.visible = pinned is not None
+            if pinned is None:
+                self.which.value = DESIGN_CHOICES[0]
+
+    def chosen_design(self) -> Any:
+        """The design the export is for: B (being edited) or, when chosen, the pinned A."""
+        pinned = self.session.pinned
+        if pinned is not None and self.which.value == DESIGN_CHOICES[1]:
+            return pinned
+        return self.session.design
 
     def _start(self) -> None:
         if not self._busy.acquire(blocking=False):
             self.session.show_message("export", "An export is already running.", kind="info")
             return
-        design, fmt = self.session.design, str(self.format.value)
+        design, fmt = self.chosen_design(), str(self.format.value)
         self.session.show_message("export", f"Exporting {fmt} for “{design.name}”…",
                                   kind="info")
         threading.Thread(target=self._run, args=(design, fmt), daemon=True,

@@ -8,12 +8,16 @@ illustrative (m): the seed's 13-inch propellers are 0.165 m in radius.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
 import trimesh.creation
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from studio.design import Design
 
 PROP_RADIUS_M = 0.165
 """Nominal propeller disc radius (13-inch propeller, seed §6.1)."""
@@ -119,3 +123,30 @@ def spin_arrow(q: int) -> MeshData:
 def servo_box() -> MeshData:
     """Dynamixel AX-12+ servo body, 32 × 50 × 40 mm, centred."""
     return _data(trimesh.creation.box(extents=(0.032, 0.05, 0.04)))
+
+
+@lru_cache(maxsize=8)
+def airframe_ghost(design: Design) -> MeshData:
+    """One mesh of ``design``'s arms, motors and propeller discs (at their true size) in
+    the body frame: the outline of a pinned design drawn behind the one being edited."""
+    from studio.analysis.props import prop_diameter_m
+    from studio.geometry import rotor_geometry
+
+    geometry = rotor_geometry(design)
+    scale = disc_scale(prop_diameter_m(design))
+    parts = []
+    for i in range(geometry.rotor_count):
+        place = np.eye(4)
+        place[:3, :3] = geometry.rotations[i]
+        place[:3, 3] = geometry.positions_m[i]
+        for mesh, size in ((prop_disc(), (scale, scale, 1.0)), (motor(), (1.0, 1.0, 1.0))):
+            part = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+            part.apply_scale(size)
+            part.apply_transform(place)
+            parts.append(part)
+        arm = trimesh.Trimesh(arm_tube().vertices, arm_tube().faces, process=False)
+        arm.apply_scale((max(design.airframe.cross_span_m / 2 - 0.02, 0.01), 1.0, 1.0))
+        arm.apply_transform(trimesh.transformations.rotation_matrix(
+            float(geometry.gamma_rad[i]), [0, 0, 1]))
+        parts.append(arm)
+    return _data(trimesh.util.concatenate(parts))

@@ -141,3 +141,22 @@ def marker(grid: Mat, x: float, y: float) -> Mat:
 def with_point(grid: Mat, x: float) -> Mat:
     """``grid`` with ``x`` inserted (sorted, unique)."""
     return np.unique(np.append(grid, x))
+
+
+def merge_on_grid(x1: Mat, ys1: tuple[Mat, ...], x2: Mat, ys2: tuple[Mat, ...], *,
+                  marks: frozenset[int] = frozenset()) -> tuple[Mat, ...]:
+    """Series of two sources on one ascending x grid (uPlot shares one x array): ``(grid,
+    *ys1, *ys2)`` with ``grid`` the union of ``x1`` and ``x2``. Curves are interpolated
+    linearly at the other source's points; a marker series (its index in ``ys1 + ys2`` in
+    ``marks``) stays NaN there."""
+    grid = np.union1d(x1, x2)
+    out: list[Mat] = []
+    for k, (x, y) in enumerate([(x1, y) for y in ys1] + [(x2, y) for y in ys2]):
+        y = np.asarray(y, dtype=float)
+        if k in marks:
+            series = np.full(grid.shape, np.nan)
+            series[np.searchsorted(grid, x)] = y
+        else:
+            series = np.interp(grid, x, y)
+        out.append(series)
+    return (grid, *out)

@@ -10,6 +10,8 @@ Scene tree (all per client)::
     /airframe/rotor_i/{motor,disc,spin,thrust}
     /airframe/label_i               rotor number, radially outside its disc
                                     (:func:`studio.app.layout.rotor_label_positions`)
+    /airframe/reference_a           the pinned design A's arms, motors and discs as one
+                                    translucent grey mesh (sent once per pin)
 
 A change of β or L only moves ``rotor_i`` frames (and scales arms and discs);
 meshes are re-sent only when the rotor count changes (and the spin arrows when
@@ -43,6 +45,10 @@ THRUST_ARROW_M = layout.THRUST_ARROW_M
 AUTO_FRAME_S = 15.0
 """For this long after the first redraw the initial view follows the canvas size the
 browser reports (s)."""
+GHOST_RGB = (110, 110, 110)
+"""Colour of the pinned design A's ghost airframe."""
+GHOST_OPACITY = 0.3
+"""Opacity of the ghost airframe."""
 VIEW_BUTTONS = ("Top", "Front", "Side", "Isometric")
 """Camera presets offered in the Scene tab (see :data:`studio.app.layout.VIEW_DIRECTIONS`)."""
 
@@ -86,6 +92,9 @@ class AirframePanel:
         self._view_lock = threading.RLock()
         self.ambient: Any = None
         """The scene's ambient light (see :data:`AMBIENT_LIGHT`)."""
+        self.ghost: Any = None
+        """The pinned design A's ghost airframe node (``None``: nothing pinned)."""
+        self._ghost_of: Design | None = None
 
     def build(self, session: Session) -> None:
         scene = session.scene
@@ -104,6 +113,10 @@ class AirframePanel:
             self.show_thrust = session.gui.add_checkbox("Thrust axes", True)
             self.show_labels.on_update(session.guarded(lambda _e: self._toggle()))
             self.show_thrust.on_update(session.guarded(lambda _e: self._toggle()))
+            self.show_ghost = session.gui.add_checkbox(
+                "Ghost of A", True, hint="While a design A is pinned (Compare), draw its "
+                "airframe as a translucent grey outline behind the design being edited")
+            self.show_ghost.on_update(session.guarded(lambda _e: self._toggle()))
             self.views = session.gui.add_button_group("View", VIEW_BUTTONS)
             self.views.on_click(session.guarded(lambda e: self.set_view(session, e.target.value)))
             self.reset_view = session.gui.add_button(
@@ -143,6 +156,22 @@ class AirframePanel:
         for rotor in self._rotors:
             rotor["label"].visible = self.show_labels.value
             rotor["thrust"].visible = self.show_thrust.value
+        if self.ghost is not None:
+            self.ghost.visible = self.show_ghost.value
+
+    def _show_ghost(self, session: Session, reference: Design | None) -> None:
+        """Draw the pinned design's airframe (once per pin) or remove it."""
+        if reference == self._ghost_of:
+            return
+        self._ghost_of = reference
+        if self.ghost is not None:
+            self.ghost.remove()
+            self.ghost = None
+        if reference is not None:
+            mesh = meshes.airframe_ghost(reference)
+            self.ghost = session.scene.add_mesh_simple(
+                "/airframe/reference_a", mesh.vertices, mesh.faces, color=GHOST_RGB,
+                opacity=GHOST_OPACITY, cast_shadow=False, visible=self.show_ghost.value)
 
     def set_view(self, session: Session, name: str, *, send: bool = True) -> layout.CameraView:
         """Move this tab's camera to preset ``name`` (a key of
@@ -284,6 +313,7 @@ class AirframePanel:
                     color=meshes.spin_rgb(q), scale=prop_scale)
                 rotor["disc"].color = meshes.spin_rgb(q)
             self._spins = spins
+        self._show_ghost(session, getattr(session, "reference", None))
         if not self._framed_once and hasattr(session, "client"):  # the first drawing frames
             self._framed_once = True  # the scene; later ones keep the user's view
             self.set_view(session, "Reset", send=False)

@@ -50,11 +50,37 @@ except at one β, which a live legend showed as "NaN") and no hover dots (a NaN 
 had no position and sat on the chart's title)."""
 
 
+REFERENCE_STROKE = "#616161"
+"""Colour of the pinned design A's curves and markers."""
+REFERENCE_SERIES: dict[str, tuple[dict[str, Any], ...]] = {
+    "torque": (
+        plots.series("A: ε_τx=ε_τy, A's sign relation (grey, dash-dot)", REFERENCE_STROKE,
+                     dash=[8, 3, 2, 3], width=1.5),
+        plots.series("A: ε_n,x+, A's sign relation (grey, dash-dot)", REFERENCE_STROKE,
+                     dash=[8, 3, 2, 3], width=1.0),
+        plots.series("A's design (grey dot)", REFERENCE_STROKE, points=True, show_line=False),
+    ),
+    "yaw": (
+        plots.series("A: ε_τz, A's sign relation (grey, dash-dot)", REFERENCE_STROKE,
+                     dash=[8, 3, 2, 3], width=1.5),
+        plots.series("A's design (grey dot)", REFERENCE_STROKE, points=True, show_line=False),
+    ),
+    "iso": (
+        plots.series("A's design (β, L) (grey dot)", REFERENCE_STROKE, points=True, size=9,
+                     show_line=False),
+    ),
+}
+"""Series each chart gains while a design A is pinned (after the design's own series)."""
+
+
 class EfficiencyPanel:
     """Efficiency curves, isoclines and the table of current values."""
 
     def __init__(self) -> None:
         self._memo: tuple[Design, dict[str, Any]] | None = None
+        self._reference_memo: tuple[Design, dict[str, Any]] | None = None
+        self._shown_reference: Design | None = None
+        self._series: dict[str, tuple[dict[str, Any], ...]] = {}
 
     def build(self, session: Session) -> None:
         gui = session.gui
@@ -112,6 +138,8 @@ class EfficiencyPanel:
                 scales=plots.scales(y=(0.0, 2.2)),
                 axes=({"label": "β (°)"}, {"label": "compensated span L_i (m)"}))
             gui.add_markdown(notes.ISOCLINES)
+        self._plots = {"torque": self.torque_plot, "yaw": self.yaw_plot, "iso": self.iso_plot}
+        self._series = {name: plot.series for name, plot in self._plots.items()}
 
     def derive(self, design: Design) -> dict[str, Any]:
         """Every plot series, scale and the table of ``design`` (pure; the last result is
@@ -154,6 +182,8 @@ class EfficiencyPanel:
                               comparator_span_m=a.comparator_span_m,
                               drag_to_thrust_m=design.drag_to_thrust_m)
         view = {
+            "torque_marks": frozenset({6}), "yaw_marks": frozenset({3}),
+            "iso_marks": frozenset({len(iso_data) - 1}),
             "torque": torque, "torque_scales": plots.scales(y=(0.0, round(torque_top, 2))),
             "yaw": yaw, "yaw_scales": plots.scales(y=(0.0, float(f"{yaw_top:.2g}"))),
             "iso": iso_data, "iso_scales": plots.scales(y=(0.0, iso_top)),
@@ -162,15 +192,61 @@ class EfficiencyPanel:
         self._memo = (design, view)
         return view
 
+    def reference_view(self, reference: Design) -> dict[str, Any]:
+        """The series a pinned design A adds to each chart, as ``(x, (y, …))`` per chart
+        (the last result is kept: A is derived once while it stays pinned)."""
+        memo = self._reference_memo
+        if memo is not None and memo[0] == reference:
+            return memo[1]
+        a = reference.airframe
+        beta = a.tilt_deg
+        row = 0 if a.alpha_sign * a.spin_q1 < 0 else 1
+        grid = plots.with_point(BETA_GRID_DEG, beta)
+        curves = efficiency_curves(reference, beta_deg=grid)
+        at = int(np.argmin(np.abs(grid - beta)))
+        point = np.array([beta])
+        iso_beta = np.array([min(beta, 89.0)])
+        view = {
+            "torque": ((grid, (curves.eps_tau_x[row], curves.eps_n_x_plus[row])),
+                       (point, (np.array([curves.eps_tau_x[row, at]]),))),
+            "yaw": ((grid, (curves.eps_tau_z[row],)),
+                    (point, (np.array([curves.eps_tau_z[row, at]]),))),
+            "iso": ((iso_beta, (np.array([a.cross_span_m]),)),),
+        }
+        self._reference_memo = (reference, view)
+        return view
+
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         view = self.derive(design)
-        self.torque_plot.data = view["torque"]
+        reference = getattr(session, "reference", None)
+        if reference != self._shown_reference:  # the legend gains or loses A's entries
+            self._shown_reference = reference
+            for name, plot in self._plots.items():
+                series = self._series[name] + (REFERENCE_SERIES[name] if reference else ())
+                plot.data = self._merged(view, reference, name)
+                plot.series = series
+        else:
+            for name, plot in self._plots.items():
+                plot.data = self._merged(view, reference, name)
         plots.set_scales(self.torque_plot, view["torque_scales"])
-        self.yaw_plot.data = view["yaw"]
         plots.set_scales(self.yaw_plot, view["yaw_scales"])
-        self.iso_plot.data = view["iso"]
         plots.set_scales(self.iso_plot, view["iso_scales"])
         self.table.content = view["table"]
+
+    def _merged(self, view: dict[str, Any], reference: Design | None,
+                name: str) -> tuple[np.ndarray, ...]:
+        """Chart ``name``'s data: the design's series, then (when pinned) A's on one grid."""
+        data = view[name]
+        if reference is None:
+            return data
+        marks = set(m - 1 for m in view[f"{name}_marks"])
+        x, ys = data[0], tuple(data[1:])
+        for ax, ays in self.reference_view(reference)[name]:
+            if len(ax) == 1:  # a marker: one point
+                marks.add(len(ys))
+            merged = plots.merge_on_grid(x, ys, ax, ays, marks=frozenset(marks))
+            x, ys = merged[0], tuple(merged[1:])
+        return (x, *ys)
 
     def _table(self, design: Design, eff: Any, comp: Any, t63_xy: float) -> str:
         a = design.airframe

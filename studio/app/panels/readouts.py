@@ -12,11 +12,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from studio.allocation import allocation
+from studio.analysis.comparison import compare
 from studio.analysis.compensation import cross_span_compensation
 from studio.analysis.props import prop_overlap
 from studio.analysis.summary import condition_number_text
 from studio.analysis.wrench_set import HoverMargins, hover_margins
 from studio.app import meshes, notes
+from studio.app.compare import comparison_html
 from studio.app.tables import Column, html_table
 from studio.conventions import GRAVITY_M_S2, spin_name
 from studio.design import Design
@@ -145,11 +147,20 @@ def compensation_html(design: Design) -> str:
 
 
 class ReadoutsPanel:
-    """Badge, hover speeds, hover forces and compensation spans."""
+    """Badge, hover speeds, hover forces and compensation spans; while a design A is pinned,
+    first a table of every number of A and B and their difference."""
+
+    def __init__(self) -> None:
+        self._compared: tuple[Design, Design] | None = None
 
     def build(self, session: Session) -> None:
         gui = session.gui
         with session.tab("Readouts"):
+            self.compare = gui.add_html("")
+            self.only_differences = gui.add_checkbox(
+                "Only numbers that differ", False, visible=False,
+                hint="Hide the rows where A and B agree")
+            self.only_differences.on_update(session.guarded(lambda _e: self._redraw_compare()))
             self.badge = gui.add_html("")
             self.hover = gui.add_html("")
             self.forces = gui.add_html("")
@@ -163,11 +174,22 @@ class ReadoutsPanel:
                 compensation_html(design))
 
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
+        reference = getattr(session, "reference", None)
+        self._compared = None if reference is None else (reference, design)
+        if self.only_differences.visible != (reference is not None):
+            self.only_differences.visible = reference is not None
+        self._redraw_compare()
         badge, hover, forces, compensation = self.derive(design)
         _set(self.badge, badge)
         _set(self.hover, hover)
         _set(self.forces, forces)
         _set(self.compensation, compensation)
+
+
+    def _redraw_compare(self) -> None:
+        pair = self._compared
+        _set(self.compare, "" if pair is None else comparison_html(
+            pair[0], pair[1], compare(*pair), only_differences=bool(self.only_differences.value)))
 
 
 def _set(handle: Any, content: str) -> None:
