@@ -26,6 +26,9 @@ Each measurement follows 8 uncounted warm-up changes.
     edits 4 ms apart straight into the session: the number of redraws (stale
     values are dropped), whether the last value is drawn and how long after the
     last input (server side).
+(a′) The β changes of (a) again with the start design pinned as A (Compare two designs):
+    the server redraw with A drawn behind B, as a ratio to (a) — A is derived once per pin,
+    so the target is well under 2×.
 (c) The floor, measured the same way in the same run: a bare viser server with
     one text input in a form whose submit callback writes an HTML element
     (viser's round trip with a trivial callback).
@@ -184,6 +187,21 @@ def studio_run(browser: Any, design: Any, repeats: int, panels: Any) -> dict[str
                         "parts_ms": {k: _median([1000 * t.get(k, 0.0) for t in timings])
                                      for k in timings[0]} if timings else {},
                         "e2e_ms": _median(e2e), "count": len(timings)}
+        # The same β changes with the start design pinned as A (Compare): A is drawn behind
+        # every redraw but derived once, so the redraw should cost about the same.
+        session.pin()
+        session.state.wait_shown(timeout=20)
+        first = len(session.timings)
+        e2e = _measure(page, "β exact (°)", _values(design.airframe.tilt_deg, 0.37, repeats),
+                       "studio-status", "hash")
+        session.state.wait_shown(timeout=20)
+        timings = list(session.timings)[first:]
+        out["beta_pinned"] = {"server_ms": _median([1000 * t["total"] for t in timings]),
+                              "parts_ms": {k: _median([1000 * t.get(k, 0.0) for t in timings])
+                                           for k in timings[0]} if timings else {},
+                              "e2e_ms": _median(e2e), "count": len(timings)}
+        session.unpin()
+        session.state.wait_shown(timeout=20)
         # A fast drag of the β slider in the page: 40 steps asked for at 60 Hz.
         steps = 40
         renders = session.state.renders
@@ -277,6 +295,11 @@ def main() -> int:
             e2e = f"{r['e2e_ms']:15.1f}"
             print(f"n = {n:2d}, change of {key:5s}  {r['server_ms']:9.1f}{target:8d}{e2e}")
     for n, res in ((6, r6), (12, r12)):
+        pinned, plain = res["beta_pinned"], res["beta"]
+        print(f"n = {n:2d}, β with A pinned {pinned['server_ms']:9.1f} ms server "
+              f"({pinned['server_ms'] / plain['server_ms']:.2f}× unpinned, target < 2×), "
+              f"end to end {pinned['e2e_ms']:.1f} ms")
+    for n, res in ((6, r6), (12, r12)):
         for kind, what in (("drag", "slider drag"), ("burst", "server burst")):
             d = res[kind]
             span = (f" (β {d['span_deg'][0]:g}° → {d['span_deg'][1]:g}°)"
@@ -293,7 +316,7 @@ def main() -> int:
           f"({e2e6 / floor:.2f}× the floor)")
     print("per-part server medians (ms):")
     for n, res in ((6, r6), (12, r12)):
-        for key in ("beta", "L"):
+        for key in ("beta", "L", "beta_pinned"):
             parts = ", ".join(f"{k} {v:.1f}" for k, v in res[key]["parts_ms"].items()
                               if k != "total")
             print(f"  n = {n:2d} {key:4s}: {parts}")

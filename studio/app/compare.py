@@ -34,9 +34,10 @@ SAME_COLOUR = "#9e9e9e"
 """Colour of a difference cell where A and B agree."""
 
 
-def format_value(value: float | None, *, kind: str, digits: int, unit: str) -> str:
-    """One reading as a reader sees it: ``0.3000 m``, ``∞``, ``yes``, ``+1``; ``—`` when
-    undefined, ``(none)`` when the design has no such reading."""
+def format_value(value: float | None, *, kind: str, digits: int, unit: str = "") -> str:
+    """One reading as a reader sees it: ``0.7024 m`` (``unit=""``: the number alone, the
+    table names the unit with the quantity), ``∞``, ``yes``, ``+1``; ``—`` when undefined,
+    ``(none)`` when the design has no such reading."""
     if value is None:
         return "(none)"
     if math.isnan(value):
@@ -57,9 +58,10 @@ def _with_unit(text: str, unit: str) -> str:
     return text + unit if unit in ("°", "%") else f"{text} {unit}"
 
 
-def format_difference(row: Compared) -> str:
-    """B − A of ``row``: ``+0.0500 m (+16.7 %)``, ``=`` where they agree, ``changed`` where a
-    difference has no number (yes → no, ∞ → finite, a rotor only one design has)."""
+def format_difference(row: Compared, *, units: bool = True) -> str:
+    """B − A of ``row``: ``+0.05 m (+16.7 %)`` (``units=False``: ``+0.05 (+16.7 %)``), ``=``
+    where they agree, ``changed`` where a difference has no number (yes → no, ∞ → finite, a
+    rotor only one design has). A difference of shares in % is in percentage points."""
     if not row.differs:
         return "="
     diff = row.difference
@@ -67,11 +69,24 @@ def format_difference(row: Compared) -> str:
         return "changed"
     text = f"{round(diff):+d}" if row.kind == "count" else f"{diff:+.{row.digits}g}"
     text = text.replace("-", "−")
-    text = text + " points" if row.unit == "%" else _with_unit(text, row.unit)  # of a share
+    if row.unit == "%":
+        return text + " points"
+    text = _with_unit(text, row.unit) if units else text
+    relative = relative_text(row)
+    return f"{text} ({relative})" if relative else text
+
+
+def relative_text(row: Compared) -> str:
+    """(B − A)/|A| of a differing number as ``+16.7 %``; ``""`` where it has no meaning."""
     relative = row.relative
-    if relative is not None and row.unit != "%" and row.kind == "number":
-        text += f" ({100 * relative:+.1f} %)".replace("-", "−")
-    return text
+    if not row.differs or relative is None or row.unit == "%" or row.kind != "number":
+        return ""
+    return f"{100 * relative:+.1f} %".replace("-", "−")
+
+
+def quantity_label(row: Compared) -> str:
+    """The row's label with its unit: ``tilt β (°)``."""
+    return f"{row.label} ({row.unit})" if row.unit else row.label
 
 
 def comparison_html(a: Design, b: Design, rows: Sequence[Compared], *,
@@ -86,13 +101,11 @@ def comparison_html(a: Design, b: Design, rows: Sequence[Compared], *,
             group = r.group
             body.append(html.escape(group))
             attrs.append("")
-        diff = format_difference(r)
-        style = f" style='color:{SAME_COLOUR}'" if diff == "=" else " style='font-weight:600'"
         body.append((
-            html.escape(r.label),
-            html.escape(format_value(r.a, kind=r.kind, digits=r.digits, unit=r.unit)),
-            html.escape(format_value(r.b, kind=r.kind, digits=r.digits, unit=r.unit)),
-            f"<span{style}>{html.escape(diff)}</span>"))
+            html.escape(quantity_label(r)),
+            html.escape(format_value(r.a, kind=r.kind, digits=r.digits)),
+            html.escape(format_value(r.b, kind=r.kind, digits=r.digits)),
+            _difference_cell(r)))
         attrs.append(f"data-key='{html.escape(r.key, quote=True)}' "
                      f"data-differs='{'yes' if r.differs else 'no'}'")
     differing = sum(r.differs for r in rows)
@@ -105,6 +118,18 @@ def comparison_html(a: Design, b: Design, rows: Sequence[Compared], *,
         "style='padding:0.3em 0.5em;font-size:0.8em'>"
         f"<b>A = {html.escape(a.name)}</b> (pinned) against <b>B = {html.escape(b.name)}</b>"
         f" (being edited): {summary}." + table + "</div>")
+
+
+def _difference_cell(row: Compared) -> str:
+    """B − A without the unit (the quantity names it), the relative change under it."""
+    diff = format_difference(row, units=False)
+    if diff == "=":
+        return f"<span style='color:{SAME_COLOUR}'>=</span>"
+    number, _, _ = diff.partition(" (")
+    relative = relative_text(row)
+    below = (f"<br><span style='color:#666;font-size:0.9em'>{html.escape(relative)}</span>"
+             if relative else "")
+    return f"<span style='font-weight:600'>{html.escape(number)}</span>{below}"
 
 
 def pinned_html(pinned: Design | None) -> str:

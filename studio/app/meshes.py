@@ -125,28 +125,28 @@ def servo_box() -> MeshData:
     return _data(trimesh.creation.box(extents=(0.032, 0.05, 0.04)))
 
 
+GHOST_CIRCLE_SEGMENTS = 32
+"""Segments of each propeller circle of :func:`airframe_outline`."""
+
+
 @lru_cache(maxsize=8)
-def airframe_ghost(design: Design) -> MeshData:
-    """One mesh of ``design``'s arms, motors and propeller discs (at their true size) in
-    the body frame: the outline of a pinned design drawn behind the one being edited."""
+def airframe_outline(design: Design) -> NDArray[np.float32]:
+    """(k, 2, 3) line segments (m, body frame) outlining ``design``'s airframe: each arm
+    from the hub to its rotor, each propeller's rim at its true size in the rotor's plane
+    and a short thrust axis — the ghost of a pinned design drawn behind the one being
+    edited (lines stay crisp where a translucent mesh would hide in the other's colours)."""
     from studio.analysis.props import prop_diameter_m
     from studio.geometry import rotor_geometry
 
     geometry = rotor_geometry(design)
-    scale = disc_scale(prop_diameter_m(design))
-    parts = []
+    radius = prop_diameter_m(design) / 2
+    t = np.linspace(0.0, 2 * np.pi, GHOST_CIRCLE_SEGMENTS + 1)
+    rim = np.stack([radius * np.cos(t), radius * np.sin(t), np.zeros_like(t)], axis=1)
+    segments = []
     for i in range(geometry.rotor_count):
-        place = np.eye(4)
-        place[:3, :3] = geometry.rotations[i]
-        place[:3, 3] = geometry.positions_m[i]
-        for mesh, size in ((prop_disc(), (scale, scale, 1.0)), (motor(), (1.0, 1.0, 1.0))):
-            part = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
-            part.apply_scale(size)
-            part.apply_transform(place)
-            parts.append(part)
-        arm = trimesh.Trimesh(arm_tube().vertices, arm_tube().faces, process=False)
-        arm.apply_scale((max(design.airframe.cross_span_m / 2 - 0.02, 0.01), 1.0, 1.0))
-        arm.apply_transform(trimesh.transformations.rotation_matrix(
-            float(geometry.gamma_rad[i]), [0, 0, 1]))
-        parts.append(arm)
-    return _data(trimesh.util.concatenate(parts))
+        rotation, centre = geometry.rotations[i], geometry.positions_m[i]
+        ring = rim @ rotation.T + centre
+        segments += [np.stack([ring[:-1], ring[1:]], axis=1)]
+        axis = np.array([centre, centre + 0.12 * rotation[:, 2]])
+        segments += [axis[None], np.array([[np.zeros(3), centre]])]
+    return np.ascontiguousarray(np.concatenate(segments), dtype=np.float32)

@@ -146,9 +146,10 @@ def with_point(grid: Mat, x: float) -> Mat:
 def merge_on_grid(x1: Mat, ys1: tuple[Mat, ...], x2: Mat, ys2: tuple[Mat, ...], *,
                   marks: frozenset[int] = frozenset()) -> tuple[Mat, ...]:
     """Series of two sources on one ascending x grid (uPlot shares one x array): ``(grid,
-    *ys1, *ys2)`` with ``grid`` the union of ``x1`` and ``x2``. Curves are interpolated
-    linearly at the other source's points; a marker series (its index in ``ys1 + ys2`` in
-    ``marks``) stays NaN there."""
+    *ys1, *ys2)`` with ``grid`` the union of ``x1`` and ``x2`` (each ascending). Curves are
+    interpolated linearly at the other source's points within their own x range and NaN
+    (not drawn) outside it; a marker series (its index in ``ys1 + ys2`` in ``marks``) stays
+    NaN at every point but its own."""
     grid = np.union1d(x1, x2)
     out: list[Mat] = []
     for k, (x, y) in enumerate([(x1, y) for y in ys1] + [(x2, y) for y in ys2]):
@@ -157,6 +158,6 @@ def merge_on_grid(x1: Mat, ys1: tuple[Mat, ...], x2: Mat, ys2: tuple[Mat, ...], 
             series = np.full(grid.shape, np.nan)
             series[np.searchsorted(grid, x)] = y
         else:
-            series = np.interp(grid, x, y)
+            series = np.interp(grid, x, y, left=np.nan, right=np.nan)
         out.append(series)
     return (grid, *out)

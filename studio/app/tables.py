@@ -83,7 +83,9 @@ class _Cells(HTMLParser):
         self._cell: list[str] | None = None
 
     def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
-        if tag == "tr":
+        if tag == "br" and self._cell is not None:
+            self._cell.append(" ")  # a line break separates words
+        elif tag == "tr":
             self.rows.append([])
         elif tag in ("td", "th") and self.rows:
             self._cell = []

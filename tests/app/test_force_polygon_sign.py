@@ -112,9 +112,10 @@ def test_hover_torque_scale_is_b_ratio_times_weight() -> None:
     assert np.all(np.abs(torque) > 0) and np.all(np.abs(torque) < 10 * weight)
 
 
-def _reach(data: Any) -> tuple[float, float]:
+def _reach(plot: Any) -> tuple[float, float]:
     """How far the plotted polygon reaches along +x and −x (plot units)."""
-    grid, upper = np.asarray(data[0]), np.asarray(data[1])
+    labels = [s["label"] for s in plot.series]
+    grid, upper = np.asarray(plot.data[0]), np.asarray(plot.data[labels.index("force polygon")])
     inside = grid[np.isfinite(upper)]
     return float(inside.max()), float(-inside.min())
 
@@ -149,11 +150,11 @@ def test_panel_redraws_caption_and_polygon_when_only_the_sign_changes() -> None:
         panel.update(session, plus, None)
         assert "0.500 forward (+x)" in panel.force_info.content
         assert "data-signs='1,1'" in panel.force_info.content
-        reach_plus = _reach(panel.force_plot.data)
+        reach_plus = _reach(panel.force_plot)
         panel.update(session, minus, plus)
         assert "2.000 forward (+x)" in panel.force_info.content
         assert "data-signs='-1,-1'" in panel.force_info.content
-        reach_minus = _reach(panel.force_plot.data)
+        reach_minus = _reach(panel.force_plot)
         # drawn mirrored: +x reaches √2 (c_p = 2) for s_α = −1, √½ for s_α = +1
         assert reach_plus[0] == pytest.approx(math.sqrt(0.5), abs=0.05)
         assert reach_plus[1] == pytest.approx(math.sqrt(2.0), abs=0.05)

@@ -10,8 +10,8 @@ Scene tree (all per client)::
     /airframe/rotor_i/{motor,disc,spin,thrust}
     /airframe/label_i               rotor number, radially outside its disc
                                     (:func:`studio.app.layout.rotor_label_positions`)
-    /airframe/reference_a           the pinned design A's arms, motors and discs as one
-                                    translucent grey mesh (sent once per pin)
+    /airframe/reference_a           the pinned design A's arms, propeller rims and thrust
+                                    axes as dark grey lines (sent once per pin)
 
 A change of β or L only moves ``rotor_i`` frames (and scales arms and discs);
 meshes are re-sent only when the rotor count changes (and the spin arrows when
@@ -45,10 +45,11 @@ THRUST_ARROW_M = layout.THRUST_ARROW_M
 AUTO_FRAME_S = 15.0
 """For this long after the first redraw the initial view follows the canvas size the
 browser reports (s)."""
-GHOST_RGB = (110, 110, 110)
-"""Colour of the pinned design A's ghost airframe."""
-GHOST_OPACITY = 0.3
-"""Opacity of the ghost airframe."""
+GHOST_RGB = (55, 55, 55)
+"""Colour of the pinned design A's ghost airframe (outlines: arms, propeller rims, thrust
+axes)."""
+GHOST_THICKNESS_PX = 2.0
+"""Line thickness of the ghost airframe (screen pixels, so it reads at any zoom)."""
 VIEW_BUTTONS = ("Top", "Front", "Side", "Isometric")
 """Camera presets offered in the Scene tab (see :data:`studio.app.layout.VIEW_DIRECTIONS`)."""
 
@@ -168,10 +169,10 @@ class AirframePanel:
             self.ghost.remove()
             self.ghost = None
         if reference is not None:
-            mesh = meshes.airframe_ghost(reference)
-            self.ghost = session.scene.add_mesh_simple(
-                "/airframe/reference_a", mesh.vertices, mesh.faces, color=GHOST_RGB,
-                opacity=GHOST_OPACITY, cast_shadow=False, visible=self.show_ghost.value)
+            self.ghost = session.scene.add_line_segments(
+                "/airframe/reference_a", meshes.airframe_outline(reference), GHOST_RGB,
+                thickness=GHOST_THICKNESS_PX, thickness_units="screen",
+                visible=self.show_ghost.value)
 
     def set_view(self, session: Session, name: str, *, send: bool = True) -> layout.CameraView:
         """Move this tab's camera to preset ``name`` (a key of

@@ -83,13 +83,13 @@ class ConstraintsPanel:
                 tuple([x0] * 11),
                 (
                     {"label": "u′₁/u′₃"},
+                    *_reference_series("A's force polygon"),
                     plots.series("force polygon", "#1f77b4", width=2.0),
                     plots.series("force polygon (lower edge)", "#1f77b4", width=2.0),
                     *[s for label, _ in POWER_FACTORS for s in (
                         plots.series(f"c_p = {label}", "#999999", dash=[4, 3], width=1.0),
                         plots.series(f"c_p = {label} (lower)", "#999999", dash=[4, 3],
                                      width=1.0))],
-                    *_reference_series("A's force polygon"),
                 ),
                 title="Force polygon (Eq 4.9, 4.13) with c_p = ½, ⅔, 2 (Fig 4.1)",
                 aspect=1.0, legend={"show": False}, scales=plots.scales(),
@@ -104,11 +104,11 @@ class ConstraintsPanel:
                 tuple([x0] * 7),
                 (
                     {"label": "u′₄/u′₃"},
+                    *_reference_series("A's slice at this yaw ratio"),
                     plots.series("slice at this yaw ratio", "#000000", width=2.0),
                     plots.series("slice (lower edge)", "#000000", width=2.0),
                     plots.series("zero-yaw slice", "#9e9e9e", dash=[4, 3]),
                     plots.series("zero-yaw slice (lower)", "#9e9e9e", dash=[4, 3]),
-                    *_reference_series("A's slice at this yaw ratio"),
                 ),
                 title="Roll/pitch slice of the attitude polytope", aspect=1.0,
                 legend={"show": False}, scales=plots.scales(),
@@ -121,11 +121,11 @@ class ConstraintsPanel:
                 tuple([x0] * 6),
                 (
                     {"label": "F_x (N)"},
+                    *_reference_series("A's forces at hover thrust"),
                     plots.series("forces at hover thrust", "#6a1b9a", width=2.0),
                     plots.series("(lower edge)", "#6a1b9a", width=2.0),
                     plots.series("hover point", "#000000", points=True, size=9,
                                  show_line=False),
-                    *_reference_series("A's forces at hover thrust"),
                 ),
                 title="Planar force available while hovering (N, zero torque)", aspect=1.0,
                 legend={"show": False}, scales=plots.scales(),
@@ -217,7 +217,7 @@ class ConstraintsPanel:
         zu, zl = plots.polygon_series(zero.vertices, grid) if zero is not None else (nan, nan)
         au, al = plots.polygon_series(ref.vertices, grid) if ref is not None else (nan, nan)
         with session.client.atomic():
-            self.slice_plot.data = (grid, cu, cl, zu, zl, au, al)
+            self.slice_plot.data = (grid, au, al, cu, cl, zu, zl)
             plots.set_scales(self.slice_plot,
                              plots.scales(x=(-extent, extent), y=(-extent, extent)))
             if cut is None:
@@ -311,14 +311,14 @@ class ConstraintsPanel:
         shown = [c.vertices for c in (cut, ref) if c is not None]
         if not shown:
             nan = np.array([np.nan, np.nan])
-            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan, nan, nan)
+            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan, nan, nan)  # (A, B)
         else:
             extent = 1.15 * max(float(np.max(np.abs(v))) for v in shown)
             grid = plots.polygon_grid([*shown, np.zeros((1, 2))], [], extent=extent, samples=81)
             nan = np.full(grid.shape, np.nan)
             up, low = plots.polygon_series(cut.vertices, grid) if cut is not None else (nan, nan)
             au, al = plots.polygon_series(ref.vertices, grid) if ref is not None else (nan, nan)
-            self.hover_plot.data = (grid, up, low, plots.marker(grid, 0.0, 0.0), au, al)
+            self.hover_plot.data = (grid, au, al, up, low, plots.marker(grid, 0.0, 0.0))
             plots.set_scales(self.hover_plot,
                              plots.scales(x=(-extent, extent), y=(-extent, extent)))
         self._set_force_mesh(session, poly, weight)
@@ -425,7 +425,7 @@ class ConstraintsPanel:
         pu, pl = plots.polygon_series(verts, grid) if verts is not None else (nan, nan)
         au, al = plots.polygon_series(ref, grid) if ref is not None else (nan, nan)
         circles = [s for r in radii for s in plots.circle_series(r, grid)]
-        self.force_plot.data = (grid, pu, pl, *circles, au, al)
+        self.force_plot.data = (grid, au, al, pu, pl, *circles)
         plots.set_scales(self.force_plot, plots.scales(x=(-extent, extent), y=(-extent, extent)))
         if view is None:
             text = ("This design has no independent planar force (a parallel or under-actuated "

@@ -70,7 +70,8 @@ REFERENCE_SERIES: dict[str, tuple[dict[str, Any], ...]] = {
                      show_line=False),
     ),
 }
-"""Series each chart gains while a design A is pinned (after the design's own series)."""
+"""Series each chart gains while a design A is pinned (before the design's own series, so
+they are drawn behind them)."""
 
 
 class EfficiencyPanel:
@@ -222,7 +223,8 @@ class EfficiencyPanel:
         if reference != self._shown_reference:  # the legend gains or loses A's entries
             self._shown_reference = reference
             for name, plot in self._plots.items():
-                series = self._series[name] + (REFERENCE_SERIES[name] if reference else ())
+                own = self._series[name]  # A's series first: drawn behind the design's
+                series = (own[0], *(REFERENCE_SERIES[name] if reference else ()), *own[1:])
                 plot.data = self._merged(view, reference, name)
                 plot.series = series
         else:
@@ -235,18 +237,19 @@ class EfficiencyPanel:
 
     def _merged(self, view: dict[str, Any], reference: Design | None,
                 name: str) -> tuple[np.ndarray, ...]:
-        """Chart ``name``'s data: the design's series, then (when pinned) A's on one grid."""
+        """Chart ``name``'s data on one grid: (when pinned) A's series, then the design's."""
         data = view[name]
         if reference is None:
             return data
         marks = set(m - 1 for m in view[f"{name}_marks"])
         x, ys = data[0], tuple(data[1:])
+        own = len(ys)
         for ax, ays in self.reference_view(reference)[name]:
             if len(ax) == 1:  # a marker: one point
                 marks.add(len(ys))
             merged = plots.merge_on_grid(x, ys, ax, ays, marks=frozenset(marks))
             x, ys = merged[0], tuple(merged[1:])
-        return (x, *ys)
+        return (x, *ys[own:], *ys[:own])
 
     def _table(self, design: Design, eff: Any, comp: Any, t63_xy: float) -> str:
         a = design.airframe

@@ -156,10 +156,10 @@ class ReadoutsPanel:
     def build(self, session: Session) -> None:
         gui = session.gui
         with session.tab("Readouts"):
-            self.compare = gui.add_html("")
             self.only_differences = gui.add_checkbox(
                 "Only numbers that differ", False, visible=False,
                 hint="Hide the rows where A and B agree")
+            self.compare = gui.add_html("")
             self.only_differences.on_update(session.guarded(lambda _e: self._redraw_compare()))
             self.badge = gui.add_html("")
             self.hover = gui.add_html("")

@@ -1,0 +1,208 @@
+"""Compare two designs in a real session (no browser): what each panel draws for the
+pinned design A, that A is derived once per pin (editing B does not derive A again),
+that the pin survives undo, redo, presets and swap, belongs to its tab, and that both
+designs can be exported."""
+
+from __future__ import annotations
+
+import time
+import zipfile
+from collections.abc import Iterator
+from io import BytesIO
+from typing import Any
+
+import numpy as np
+import pytest
+
+from studio.app import compare as compare_module
+from studio.app.compare import CompareControls
+from studio.app.downloads import DESIGN_CHOICES, download_payload
+from studio.app.panels import constraints as constraints_module
+from studio.app.panels import efficiency as efficiency_module
+from studio.app.panels.airframe import AirframePanel
+from studio.app.panels.constraints import ConstraintsPanel
+from studio.app.panels.efficiency import REFERENCE_SERIES, EfficiencyPanel
+from studio.app.panels.readouts import ReadoutsPanel
+from studio.app.server import StudioServer
+from studio.app.session import Session
+from studio.app.tables import table_text
+from studio.design import load_preset, loads, with_changes
+from studio.exports.bundle import bundle_name
+
+from .fake_client import FakeClient, fake_session
+
+PROTOTYPE = load_preset("prototype")
+
+
+@pytest.fixture(scope="module")
+def studio() -> Iterator[StudioServer]:
+    server = StudioServer(PROTOTYPE, host="127.0.0.1", port=0)
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def session(studio: StudioServer) -> Iterator[Session]:
+    with fake_session(studio) as (_, sess):
+        yield sess
+
+
+def _panel(sess: Session, cls: type) -> Any:
+    return next(p for p in sess.panels if isinstance(p, cls))
+
+
+def _tilt(sess: Session, beta: float) -> None:
+    assert sess.propose(lambda d: with_changes(d, "airframe", tilt_deg=beta), key=f"t{beta}")
+    assert sess.state.wait_shown()
+
+
+def _series(plot: Any, label: str) -> np.ndarray:
+    labels = [s["label"] for s in plot.series]
+    return np.asarray(plot.data[labels.index(label)], dtype=float)
+
+
+def test_every_panel_draws_a_behind_b_and_forgets_it_on_unpin(session: Session) -> None:
+    efficiency = _panel(session, EfficiencyPanel)
+    constraints = _panel(session, ConstraintsPanel)
+    airframe = _panel(session, AirframePanel)
+    readouts = _panel(session, ReadoutsPanel)
+    plain = {name: len(plot.series) for name, plot in efficiency._plots.items()}
+    session.pin()
+    assert session.state.wait_shown()
+    _tilt(session, 45.0)
+    assert session.reference == PROTOTYPE and session.design.airframe.tilt_deg == 45.0
+    for name, plot in efficiency._plots.items():  # A's series first, drawn behind B's
+        assert len(plot.series) == plain[name] + len(REFERENCE_SERIES[name])
+        assert len(plot.data) == len(plot.series)
+        assert plot.series[1]["label"] == REFERENCE_SERIES[name][0]["label"]
+        assert all(len(d) == len(plot.data[0]) for d in plot.data)
+    # A's marker sits at A's β with A's ε_τ; B's at 45°
+    x = np.asarray(efficiency.torque_plot.data[0])
+    a_mark = _series(efficiency.torque_plot, "A's design (grey dot)")
+    b_mark = _series(efficiency.torque_plot, "this design (black dot)")
+    assert x[np.isfinite(a_mark)].tolist() == [30.0]
+    assert x[np.isfinite(b_mark)].tolist() == [45.0]
+    a_curve = _series(efficiency.torque_plot, "A: ε_τx=ε_τy, A's sign relation (grey, dash-dot)")
+    assert a_curve[x == 30.0][0] == pytest.approx(a_mark[x == 30.0][0], rel=1e-12)
+    # the force polygon chart carries A's outline (same n, same signs: the same polygon)
+    a_poly = _series(constraints.force_plot, "A's force polygon")
+    b_poly = _series(constraints.force_plot, "force polygon")
+    assert np.isfinite(a_poly).any()
+    np.testing.assert_allclose(a_poly, b_poly, equal_nan=True)
+    # the hover-force chart: A (β = 30°) has less forward force than B (β = 45°)
+    grid = np.asarray(constraints.hover_plot.data[0])
+    a_hover = _series(constraints.hover_plot, "A's forces at hover thrust")
+    b_hover = _series(constraints.hover_plot, "forces at hover thrust")
+    assert grid[np.isfinite(a_hover)].max() < grid[np.isfinite(b_hover)].max()
+    # 3D: A's force-set outline at B's scale, the ghost airframe, the Readouts' table
+    assert constraints._force_a is not None and constraints._force_a.visible
+    assert airframe.ghost is not None and airframe.ghost.visible
+    rows = {r[0]: r[1:] for r in table_text(readouts.compare.content) if len(r) == 4}
+    assert rows["tilt β (°)"][:2] == ["30", "45"]
+    assert readouts.only_differences.visible
+    assert "compared with A = prototype" in session._status.content
+
+    session.unpin()
+    assert session.state.wait_shown()
+    assert session.reference is None
+    assert {name: len(plot.series) for name, plot in efficiency._plots.items()} == plain
+    assert airframe.ghost is None and not constraints._force_a.visible
+    assert readouts.compare.content == "" and not readouts.only_differences.visible
+    assert not np.isfinite(_series(constraints.force_plot, "A's force polygon")).any()
+
+
+def test_a_is_derived_once_per_pin(session: Session, monkeypatch: pytest.MonkeyPatch) -> None:
+    """While A stays pinned, edits of B never derive A again (A's series, slices and
+    outlines are kept), so pinning does not double the redraw cost."""
+    derived: list[Any] = []
+    curves = efficiency_module.efficiency_curves
+    slices = constraints_module.attitude_slice
+
+    def counting_curves(design: Any, **kw: Any) -> Any:
+        derived.append(("curves", design))
+        return curves(design, **kw)
+
+    def counting_slice(design: Any, yaw: float) -> Any:
+        derived.append(("slice", design))
+        return slices(design, yaw)
+
+    monkeypatch.setattr(efficiency_module, "efficiency_curves", counting_curves)
+    monkeypatch.setattr(constraints_module, "attitude_slice", counting_slice)
+    start = with_changes(PROTOTYPE, "airframe", tilt_deg=33.0)
+    assert session.propose(start)
+    assert session.state.wait_shown()
+    derived.clear()
+    session.pin()
+    assert session.state.wait_shown()
+    assert ("curves", start) in derived and ("slice", start) in derived  # A, at the pin
+    derived.clear()
+    for beta in (34.0, 35.5, 37.0, 38.5, 40.0):
+        _tilt(session, beta)
+    assert [d for _, d in derived if d == start] == []  # A is never derived again
+    assert sum(kind == "curves" for kind, _ in derived) == 5  # B's curves, once per edit
+
+
+def test_pin_survives_undo_redo_presets_and_swap(session: Session) -> None:
+    session.pin()
+    _tilt(session, 40.0)
+    assert session.undo() and session.state.wait_shown()
+    assert session.pinned == PROTOTYPE and session.design.airframe.tilt_deg == 30.0
+    assert session.redo() and session.state.wait_shown()
+    assert session.design.airframe.tilt_deg == 40.0 and session.pinned == PROTOTYPE
+    assert not session.redo()  # nothing more to redo
+    b = session.design
+    assert session.swap() and session.state.wait_shown()
+    assert session.design == PROTOTYPE and session.pinned == b
+    assert session.reference == b  # drawn with the swapped pin
+    assert session.undo() and session.state.wait_shown()  # undo the swap's design change
+    assert session.design == b and session.pinned == b
+    controls = session.controls
+    assert session.propose(load_preset("dodeca-x"), key=None)
+    assert session.state.wait_shown()
+    assert session.pinned == b and session.reference == b
+    assert "A</b> = prototype-edited" in controls.compare.status.content
+
+
+def test_pin_is_per_tab(studio: StudioServer) -> None:
+    first, second = FakeClient(studio.url), None
+    try:
+        (one,) = studio.wait_for_sessions(1)
+        assert one.state.wait_shown(timeout=60)
+        one.pin()
+        second = FakeClient(studio.url)
+        other = next(s for s in studio.wait_for_sessions(2) if s is not one)
+        assert other.state.wait_shown(timeout=60)
+        assert one.pinned == PROTOTYPE and other.pinned is None and other.reference is None
+    finally:
+        for client in (first, second):
+            if client is not None:
+                client.close()
+        deadline = time.monotonic() + 20
+        while studio.sessions and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+
+def test_both_designs_can_be_exported(session: Session,
+                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    session.pin()
+    _tilt(session, 42.0)
+    downloads = session.controls.downloads
+    assert downloads.which.visible
+    assert downloads.chosen_design() == session.design  # B by default
+    downloads.which.value = DESIGN_CHOICES[1]
+    assert downloads.chosen_design() == PROTOTYPE
+    name, content = download_payload(downloads.chosen_design(), "apm")
+    assert name.startswith(bundle_name(PROTOTYPE))
+    with zipfile.ZipFile(BytesIO(content)) as archive:
+        assert archive.namelist()
+    sent: list[tuple[str, bytes]] = []
+    monkeypatch.setattr(session.client, "send_file_download",
+                        lambda name, data, **_kw: sent.append((name, data)))
+    controls: CompareControls = session.controls.compare
+    controls.download()
+    ((file_name, data),) = sent
+    assert file_name == f"{bundle_name(PROTOTYPE)}.toml"
+    assert loads(data.decode("utf-8")) == PROTOTYPE
+    session.unpin()
+    assert not downloads.which.visible and downloads.chosen_design() == session.design
+    assert compare_module.pinned_html(None) in controls.status.content
