@@ -206,3 +206,27 @@ def test_both_designs_can_be_exported(session: Session,
     session.unpin()
     assert not downloads.which.visible and downloads.chosen_design() == session.design
     assert compare_module.pinned_html(None) in controls.status.content
+
+
+def test_a_lessons_comparison_pins_the_step_and_shows_the_other(session: Session) -> None:
+    """A lesson step with a side-by-side design: "Show the comparison" pins the step's
+    design as A and makes the other one B, so every tab shows both."""
+    from studio.app.panels.learn import LearnPanel
+    from studio.lessons import shipped_lessons
+
+    learn = _panel(session, LearnPanel)
+    lesson, index = next((x, i) for x in shipped_lessons() for i, s in enumerate(x.steps)
+                         if s.compare is not None)
+    learn.pick.value = learn.pick.options[[x.id for x in learn.lessons].index(lesson.id)]
+    learn._pick()
+    learn.go(index)
+    step = lesson.steps[index]
+    assert session.design == step.design and session.pinned is None
+    learn.show_compare()
+    assert session.state.wait_shown()
+    assert session.pinned == step.design and session.design == step.compare
+    assert session.reference == step.design
+    readouts = _panel(session, ReadoutsPanel)
+    assert f"A = {step.design.name}" in readouts.compare.content
+    assert session.undo() and session.design == step.design  # B back, A still pinned
+    assert session.pinned == step.design

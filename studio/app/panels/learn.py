@@ -78,7 +78,8 @@ def step_html(lesson: Lesson, index: int, *, changed: bool) -> str:
     if step.compare is not None:
         c = step.compare.airframe
         extra.append(f"Side by side with <b>{html.escape(step.compare.name)}</b> (n = "
-                     f"{c.rotor_count}, β = {c.tilt_deg:g}°): “Show the comparison” swaps it in.")
+                     f"{c.rotor_count}, β = {c.tilt_deg:g}°): “Show the comparison” pins this "
+                     "step's design as A and shows the other as B.")
     if step.scenario is not None:
         extra.append(f"Run the <b>{html.escape(step.scenario)}</b> scenario in the Simulate tab.")
     if step.parameter is not None:
@@ -274,14 +275,18 @@ class LearnPanel:
         self.go(0 if self.step_index is None else self.step_index)
 
     def show_compare(self) -> None:
-        """Make the step's side-by-side design the session's design (one undo step)."""
+        """Pin the step's design as A and make its side-by-side design the session's design
+        B (one undo step): every tab then shows both (Compare two designs)."""
         session = self._session
         assert session is not None
         if self.step_index is None:
             return
-        other = self.lesson.steps[self.step_index].compare
-        if other is not None:
-            session.propose(other, key=None, info=f"Comparison design: {other.name}")
+        step = self.lesson.steps[self.step_index]
+        if step.compare is not None:
+            session.pin(step.design)
+            session.propose(step.compare, key=None,
+                            info=f"Comparison: B = {step.compare.name} against A = "
+                                 f"{step.design.name} (pinned; Readouts list both)")
 
     def _show_card(self, design: Design) -> None:
         assert self.step_index is not None
