@@ -172,6 +172,12 @@ class CompareControls:
             self.download_button = gui.add_button("Download A (.toml)", icon="download",
                                                   visible=False)
             self.download_button.on_click(leaving(lambda _e: self.download()))
+        for label, description, action in (
+                ("Pin as A", "Compare: keep the current design as reference A", self.pin),
+                ("Swap A ↔ B", "Compare: edit A and pin the current design", s.swap),
+                ("Unpin A", "Compare: stop comparing", s.unpin)):
+            command = gui.add_command(label, description=description, icon="pin")
+            command.on_trigger(leaving(lambda _e, act=action: act()))
         s.add_pin_sync(self.sync)
 
     def pin(self) -> None:

@@ -326,6 +326,11 @@ class Controls:
             self.redo_button = gui.add_button("Redo", icon="arrow-forward-up",
                                               hint="Take the last undone change again")
             self.redo_button.on_click(self._leaving(lambda _e: self.session.redo()))
+            for label, action in (("Undo last change", self.session.undo),
+                                  ("Redo", self.session.redo)):
+                command = gui.add_command(label, description="Design history",
+                                          icon="history")
+                command.on_trigger(self._leaving(lambda _e, act=action: act()))
             self.reset_button = gui.add_button("Reset to start design", icon="restore")
             self.reset_button.on_click(self._leaving(lambda _e: self.session.reset()))
             self.upload = gui.add_upload_button("Upload design (.toml)", icon="upload",

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from viser import _messages
 
 from studio.app import compare as compare_module
 from studio.app.compare import CompareControls
@@ -45,6 +46,12 @@ def studio() -> Iterator[StudioServer]:
 def session(studio: StudioServer) -> Iterator[Session]:
     with fake_session(studio) as (_, sess):
         yield sess
+
+
+@pytest.fixture
+def client_session(studio: StudioServer) -> Iterator[tuple[FakeClient, Session]]:
+    with fake_session(studio) as pair:
+        yield pair
 
 
 def _panel(sess: Session, cls: type) -> Any:
@@ -230,3 +237,36 @@ def test_a_lessons_comparison_pins_the_step_and_shows_the_other(session: Session
     assert f"A = {step.design.name}" in readouts.compare.content
     assert session.undo() and session.design == step.design  # B back, A still pinned
     assert session.pinned == step.design
+
+
+def _trigger(client: FakeClient, label: str) -> None:
+    (uuid,) = [m["uuid"] for m in client.of_type("RegisterCommandMessage")
+               if m["props"]["label"] == label]
+    client.send(_messages.CommandTriggerMessage(uuid=uuid))
+
+
+def _until(condition: Any, timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return condition()
+
+
+def test_command_palette_pins_undoes_redoes_and_unpins(
+        client_session: tuple[FakeClient, Session]) -> None:
+    client, sess = client_session
+    _trigger(client, "Pin as A")
+    assert _until(lambda: sess.pinned == PROTOTYPE)
+    _tilt(sess, 41.0)
+    _trigger(client, "Undo last change")
+    assert _until(lambda: sess.design == PROTOTYPE)
+    _trigger(client, "Redo")
+    assert _until(lambda: sess.design.airframe.tilt_deg == 41.0)
+    assert sess.pinned == PROTOTYPE
+    _trigger(client, "Swap A ↔ B")
+    assert _until(lambda: sess.design == PROTOTYPE and sess.pinned is not None
+                  and sess.pinned.airframe.tilt_deg == 41.0)
+    _trigger(client, "Unpin A")
+    assert _until(lambda: sess.pinned is None)
