@@ -1,7 +1,9 @@
 """Compare two designs in headless Chromium (issue 13): pin the prototype as A, edit B,
 and check what the page shows — the Readouts table of A, B and B − A, A's series in the
 Efficiency charts, A's outline on the force polygon, the ghost airframe in the 3D scene —
-and that the pin survives undo and redo, belongs to its tab, and goes with "Unpin A"."""
+and that the pin survives undo and redo, belongs to its tab, and goes with "Unpin A".
+Every table of the Readouts, Constraints and Efficiency tabs has its header over its
+columns (the hover-margin "+"/"−" headers once sat beside them)."""
 
 from __future__ import annotations
 
@@ -34,6 +36,32 @@ def _compare_row(page: Any, key: str) -> list[str]:
     return [c.strip() for c in cells.all_inner_texts()]
 
 
+# For each column of the table under ``sel``: the distinct right edges (text-aligned right)
+# or left edges of its cells' content boxes over every row, headers included.
+COLUMN_EDGES_JS = """sel => {
+  const t = document.querySelector(sel + ' table');
+  if (!t) return null;
+  const cols = [];
+  for (const row of t.rows) {
+    if (row.cells.length === 1) continue;  // a group heading across the table
+    [...row.cells].forEach((c, k) => {
+      const r = c.getBoundingClientRect(), st = getComputedStyle(c);
+      const right = st.textAlign === 'right';
+      const pad = parseFloat(right ? st.paddingRight : st.paddingLeft);
+      (cols[k] = cols[k] || new Set()).add(Math.round((right ? r.right - pad : r.left + pad)));
+    });
+  }
+  return cols.map(s => [...s]);
+}"""
+
+
+def _assert_columns_line_up(page: Any, selector: str) -> None:
+    columns = page.evaluate(COLUMN_EDGES_JS, selector)
+    assert columns, f"no table in {selector}"
+    for k, edges in enumerate(columns):
+        assert len(edges) == 1, (selector, k, edges)  # header and every cell share one edge
+
+
 def _button(page: Any, name: str) -> Any:
     return page.get_by_role("button", name=name, exact=True)
 
@@ -57,15 +85,10 @@ def test_pin_edit_compare_undo_redo_unpin(browser: Any, studio: Any) -> None:
         forward = _compare_row(page, "force.forward_n")
         assert forward[1] != forward[2] and forward[3].startswith("+")  # more force at 40°
         assert "B = prototype-edited" in page.locator("#studio-status").inner_text()
-        # the table's columns line up: each header's right edge is its cells' right edge
-        edges = page.evaluate("""() => {
-          const t = document.querySelector('#studio-compare table');
-          const head = [...t.rows[0].cells].map(c => Math.round(c.getBoundingClientRect().right));
-          const row = [...t.querySelector("tr[data-key='design.tilt_deg']").cells]
-            .map(c => Math.round(c.getBoundingClientRect().right));
-          return {head, row};
-        }""")
-        assert edges["head"] == edges["row"]
+        # every table's columns line up: header and cells share one text edge per column
+        for selector in ("#studio-compare", "#studio-hover", "#studio-forces",
+                         "#studio-compensation"):
+            _assert_columns_line_up(page, selector)
         _shot(page, "compare-readouts.png")
 
         page.get_by_role("tab", name="Efficiency").click()
@@ -77,6 +100,12 @@ def test_pin_edit_compare_undo_redo_unpin(browser: Any, studio: Any) -> None:
 
         page.get_by_role("tab", name="Constraints").click()
         assert "Grey dashed: A (prototype)" in page.locator("#studio-force-polygon").inner_text()
+        page.locator("#studio-margins").scroll_into_view_if_needed()
+        _assert_columns_line_up(page, "#studio-margins")  # the "+" and "−" headers
+        heads = [t.strip() for t in page.locator("#studio-margins th").all_inner_texts()]
+        assert heads == ["axis", "+", "−"]
+        page.get_by_role("tab", name="Efficiency").click()
+        _assert_columns_line_up(page, "#studio-efficiency")
 
         # the ghost of A is drawn in the scene: hiding it changes the picture
         page.get_by_role("tab", name="Scene").click()

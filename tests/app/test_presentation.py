@@ -104,7 +104,8 @@ def test_the_command_toggles_this_tab_only(studio: StudioServer) -> None:
     try:
         sessions = _new_sessions(studio, known, 2)
         assert all(s.state.wait_shown(timeout=60) for s in sessions)
-        assert _wait(lambda: bool(first.of_type("RegisterCommandMessage")))
+        assert _wait(lambda: any(m["props"]["label"] == COMMAND_LABEL  # (other commands
+                                 for m in first.of_type("RegisterCommandMessage")))  # first)
         uuid = _command_uuid(first)
         themes_before = len(_themes(second))
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import random
+import re
 import stat
 import tempfile
 from pathlib import Path
@@ -133,12 +134,17 @@ def test_a_nul_in_an_output_path_is_refused_before_the_run(tmp_path: Path) -> No
 
 
 def test_a_division_by_zero_in_the_compiled_loop_is_a_failed_run(tmp_path: Path) -> None:
-    """A diverging run whose compiled loop divides by zero (NumPy would give inf/NaN) ends
-    as a failed run at the step that raised: exit 1, results up to that step written."""
+    """A diverging run whose compiled loop divided by zero (NumPy would give inf/NaN) ends
+    as a failed run where it diverges: exit 1, results up to that step written. Whether this
+    design meets a division by zero or a NaN first depends on the NumPy/numba versions'
+    floating-point details (numba 0.68 with NumPy 2.4 reach NaN at the same t = 0.07 s), so
+    either divergence is accepted here; tests/scenarios/test_zero_division.py injects the
+    raise to test the division-by-zero path itself."""
     case, _ = load_case(CORPUS / "simulate-zero-division-octa-fast-motor.json")
     outcome = run_case(case, tmp_path / "case")
     assert outcome.crash is None and outcome.code == 1
-    assert "diverged (a division by zero in the plant or controller) at t = " in outcome.stderr
+    assert re.search(r"diverged \((a division by zero in the plant or controller|NaN in the "
+                     r"state)\) at t = 0\.0[67]\d s", outcome.stderr), outcome.stderr
     assert "partial results written" in outcome.stderr
     csv = next((tmp_path / "case" / "out").glob("*.csv")).read_text().splitlines()
     assert 1 < len(csv) < 100  # header + the steps before the failure (t = 0.07 s at 10 ms)

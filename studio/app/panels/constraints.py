@@ -5,6 +5,11 @@ the attainable wrench set in newtons with the hover point and margins.
 The shapes come from :mod:`studio.analysis.polytopes` and
 :mod:`studio.analysis.wrench_set`; this panel only draws them. The seed's shapes
 depend on the rotor count alone, so their meshes are re-sent only when n changes.
+
+While a design A is pinned (Compare two designs), A's force polygon, roll/pitch slice and
+hover forces are grey dashed outlines drawn behind the design's own, and A's attitude
+polytope and force set are grey outlines in the scene at the design's scale (one scale for
+both, fitting the larger); A's shapes are derived once per pin.
 """
 
 from __future__ import annotations
@@ -311,7 +316,7 @@ class ConstraintsPanel:
         shown = [c.vertices for c in (cut, ref) if c is not None]
         if not shown:
             nan = np.array([np.nan, np.nan])
-            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan, nan, nan)  # (A, B)
+            self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan, nan, nan)
         else:
             extent = 1.15 * max(float(np.max(np.abs(v))) for v in shown)
             grid = plots.polygon_grid([*shown, np.zeros((1, 2))], [], extent=extent, samples=81)

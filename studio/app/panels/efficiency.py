@@ -2,7 +2,9 @@
 (Fig 4.29) with the design marked, and a table of the current values (Eq 4.5–4.18).
 
 All numbers come from :mod:`studio.analysis.efficiency` and
-:mod:`studio.analysis.compensation`.
+:mod:`studio.analysis.compensation`. While a design A is pinned, each chart also shows A's
+curves (its own sign relation) and A's design point in grey, behind the design's series,
+on one x grid (:func:`studio.app.plots.merge_on_grid`); A's series are derived once per pin.
 """
 
 from __future__ import annotations

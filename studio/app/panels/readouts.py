@@ -1,6 +1,8 @@
 """Readouts: the fully-actuated badge (rank, condition number), hover speed of each rotor
 as a fraction of ω_max, the largest forward/lateral force at hover (N) and the
-cross-span compensation spans — every number from the analysis library.
+cross-span compensation spans — every number from the analysis library. While a design A
+is pinned, the tab starts with the table of every one of these numbers for A, B and B − A
+(:func:`studio.analysis.comparison.compare`, drawn by :mod:`studio.app.compare`).
 """
 
 from __future__ import annotations
