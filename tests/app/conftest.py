@@ -104,6 +104,16 @@ def studio() -> Iterator[Any]:
     server.stop()
 
 
+@pytest.fixture
+def tab(studio: Any) -> Iterator[tuple[Any, Any]]:
+    """One headless tab of the module's ``studio``: ``(FakeClient, Session)``, closed after
+    the test (see :func:`tests.app.fake_client.fake_session`)."""
+    from .fake_client import fake_session
+
+    with fake_session(studio) as pair:
+        yield pair
+
+
 @pytest.fixture(scope="module")
 def first_page(browser: Any, studio: Any) -> Iterator[StudioPage]:
     page = open_studio(browser, studio.url)

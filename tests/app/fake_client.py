@@ -120,3 +120,19 @@ def fake_session(studio: Any, *, timeout_s: float = 20.0) -> Iterator[tuple[Fake
         deadline = time.monotonic() + timeout_s
         while studio.sessions and time.monotonic() < deadline:
             time.sleep(0.02)
+
+
+def wait_until(condition: Any, timeout_s: float = 10.0) -> bool:
+    """Poll ``condition()`` every 20 ms until it is true or ``timeout_s`` has passed; its
+    last value."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return bool(condition())
+
+
+def panel_of(sess: Any, cls: type) -> Any:
+    """The panel of class ``cls`` in session ``sess``."""
+    return next(p for p in sess.panels if isinstance(p, cls))

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import time
 import zipfile
-from collections.abc import Iterator
 from io import BytesIO
 from typing import Any
 
@@ -30,32 +29,17 @@ from studio.app.tables import table_text
 from studio.design import load_preset, loads, with_changes
 from studio.exports.bundle import bundle_name
 
-from .fake_client import FakeClient, fake_session
+from .fake_client import FakeClient, panel_of, wait_until
 
 PROTOTYPE = load_preset("prototype")
 
 
-@pytest.fixture(scope="module")
-def studio() -> Iterator[StudioServer]:
-    server = StudioServer(PROTOTYPE, host="127.0.0.1", port=0)
-    yield server
-    server.stop()
-
-
 @pytest.fixture
-def session(studio: StudioServer) -> Iterator[Session]:
-    with fake_session(studio) as (_, sess):
-        yield sess
+def session(tab: tuple[FakeClient, Session]) -> Session:
+    return tab[1]
 
 
-@pytest.fixture
-def client_session(studio: StudioServer) -> Iterator[tuple[FakeClient, Session]]:
-    with fake_session(studio) as pair:
-        yield pair
-
-
-def _panel(sess: Session, cls: type) -> Any:
-    return next(p for p in sess.panels if isinstance(p, cls))
+_panel = panel_of
 
 
 def _tilt(sess: Session, beta: float) -> None:
@@ -245,28 +229,19 @@ def _trigger(client: FakeClient, label: str) -> None:
     client.send(_messages.CommandTriggerMessage(uuid=uuid))
 
 
-def _until(condition: Any, timeout_s: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return condition()
-
-
 def test_command_palette_pins_undoes_redoes_and_unpins(
-        client_session: tuple[FakeClient, Session]) -> None:
-    client, sess = client_session
+        tab: tuple[FakeClient, Session]) -> None:
+    client, sess = tab
     _trigger(client, "Pin as A")
-    assert _until(lambda: sess.pinned == PROTOTYPE)
+    assert wait_until(lambda: sess.pinned == PROTOTYPE)
     _tilt(sess, 41.0)
     _trigger(client, "Undo last change")
-    assert _until(lambda: sess.design == PROTOTYPE)
+    assert wait_until(lambda: sess.design == PROTOTYPE)
     _trigger(client, "Redo")
-    assert _until(lambda: sess.design.airframe.tilt_deg == 41.0)
+    assert wait_until(lambda: sess.design.airframe.tilt_deg == 41.0)
     assert sess.pinned == PROTOTYPE
     _trigger(client, "Swap A ↔ B")
-    assert _until(lambda: sess.design == PROTOTYPE and sess.pinned is not None
+    assert wait_until(lambda: sess.design == PROTOTYPE and sess.pinned is not None
                   and sess.pinned.airframe.tilt_deg == 41.0)
     _trigger(client, "Unpin A")
-    assert _until(lambda: sess.pinned is None)
+    assert wait_until(lambda: sess.pinned is None)
