@@ -245,3 +245,26 @@ def test_command_palette_pins_undoes_redoes_and_unpins(
                   and sess.pinned.airframe.tilt_deg == 41.0)
     _trigger(client, "Unpin A")
     assert wait_until(lambda: sess.pinned is None)
+
+
+def test_every_preset_draws_against_a_pinned_one(session: Session) -> None:
+    """Any pair of designs can be compared — other rotor counts, a parallel (under-actuated)
+    A with no force polygon or force set, or such a B: every panel draws (no panel message)
+    and the table pairs the rotors of both."""
+    from studio.design import preset_names
+
+    parallel = with_changes(PROTOTYPE, "airframe", tilt_deg=0.0)
+    readouts = _panel(session, ReadoutsPanel)
+    for a in (parallel, load_preset("dodeca-x"), PROTOTYPE):
+        assert session.propose(a) or session.design == a
+        session.pin()
+        for b in (parallel, *(load_preset(n) for n in preset_names())):
+            if b == a:
+                continue
+            assert session.propose(b)
+            assert session.state.wait_shown()
+            assert not [slot for slot in session._messages if slot.startswith(("panel:",
+                                                                                "render"))]
+            keys = [r[0] for r in table_text(readouts.compare.content)]
+            n = max(a.airframe.rotor_count, b.airframe.rotor_count)
+            assert f"rotor {n} hover speed (rad/s)" in keys
