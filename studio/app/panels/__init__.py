@@ -32,6 +32,12 @@ The interface (exact)::
   ``session.analysis`` is ``studio.analysis.summary.analyse(design)``, computed
   once per redraw for all panels; read numbers from the library, never compute
   physics in a panel.
+- ``session.reference`` is the design A the user pinned to compare with (Compare two
+  designs), or ``None``; it is set with ``session.analysis`` before the panels update, and a
+  pin, replacement or unpin redraws the page even when the design is unchanged. A panel
+  that can show A draws it behind the design (grey outlines, series before the design's
+  own) and keeps what it derived from A until ``session.reference`` changes, so a pinned A
+  costs nothing per redraw (A was accepted earlier, so it is derivable).
 - Optional ``derive(design)`` computes, without touching any handle, everything
   ``update`` will need for ``design`` (call the library's cached functions). The
   session calls it for every proposed design *before* accepting it: if it raises,
@@ -44,7 +50,9 @@ be newer than the ``design`` being drawn), ``session.edit(section, source=widget
 key=..., **changes)`` and ``session.propose(design_or_function, source=, key=)``
 (validated at once; a refusal shows its message and keeps the previous design;
 ``source`` is the widget being edited, ``key`` merges a drag into one undo step),
-``session.add_sync(fn)`` (``fn(design, skip)`` writes the design into the panel's
+``session.pin(design=None)`` / ``session.unpin()`` / ``session.swap()`` and
+``session.add_pin_sync(fn)`` (``fn(pinned)`` after every pin change, for widgets that show
+what is pinned), ``session.add_sync(fn)`` (``fn(design, skip)`` writes the design into the panel's
 own design widgets after undo, reset, presets and uploads — do not do that in
 ``update``), ``session.debounce(key, fn, delay_s=0.3)`` (run ``fn`` once a drag has settled:
 the place for expensive work that need not follow every slider step),
