@@ -43,8 +43,30 @@ def scales(*, x: tuple[float, float] | None = None,
     return out
 
 
+NICE_STEPS: tuple[float, ...] = (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+"""Mantissas of :func:`nice_ceil`: at most a third of headroom above the value, and few
+enough steps that a range seldom changes while a design is edited."""
+
+
+def nice_ceil(value: float) -> float:
+    """The smallest ``m·10^k ≥ value`` with ``m`` in :data:`NICE_STEPS` (0 for ``value ≤ 0``).
+
+    Chart ranges go through it so they change only when the data cross a step: a new
+    ``scales`` makes viser's client tear the uPlot chart down and build it again, which
+    costs far more in the page than new data."""
+    if not value > 0 or not np.isfinite(value):
+        return 0.0
+    exponent = np.floor(np.log10(value))
+    base = 10.0 ** exponent
+    for m in NICE_STEPS:
+        if m * base >= value * (1 - 1e-12):
+            return float(f"{m * base:.6g}")
+    return float(f"{10.0 * base:.6g}")
+
+
 def set_scales(plot: Any, new: dict[str, Any]) -> None:
-    """Assign ``plot.scales`` only when it changes."""
+    """Assign ``plot.scales`` only when it changes (a change rebuilds the chart in the page:
+    derive ranges with :func:`nice_ceil`)."""
     if plot.scales != new:
         plot.scales = new
 

@@ -318,7 +318,7 @@ class ConstraintsPanel:
             nan = np.array([np.nan, np.nan])
             self.hover_plot.data = (np.array([-1.0, 1.0]), nan, nan, nan, nan, nan)
         else:
-            extent = 1.15 * max(float(np.max(np.abs(v))) for v in shown)
+            extent = plots.nice_ceil(1.1 * max(float(np.max(np.abs(v))) for v in shown))
             grid = plots.polygon_grid([*shown, np.zeros((1, 2))], [], extent=extent, samples=81)
             nan = np.full(grid.shape, np.nan)
             up, low = plots.polygon_series(cut.vertices, grid) if cut is not None else (nan, nan)

@@ -187,9 +187,9 @@ class EfficiencyPanel:
         view = {
             "torque_marks": frozenset({6}), "yaw_marks": frozenset({3}),
             "iso_marks": frozenset({len(iso_data) - 1}),
-            "torque": torque, "torque_scales": plots.scales(y=(0.0, round(torque_top, 2))),
-            "yaw": yaw, "yaw_scales": plots.scales(y=(0.0, float(f"{yaw_top:.2g}"))),
-            "iso": iso_data, "iso_scales": plots.scales(y=(0.0, iso_top)),
+            "torque": torque, "torque_scales": plots.scales(y=(0.0, plots.nice_ceil(torque_top))),
+            "yaw": yaw, "yaw_scales": plots.scales(y=(0.0, plots.nice_ceil(yaw_top))),
+            "iso": iso_data, "iso_scales": plots.scales(y=(0.0, plots.nice_ceil(iso_top))),
             "table": self._table(design, eff, comp, float(t63.eps_tau_xy)),
         }
         self._memo = (design, view)
