@@ -151,6 +151,15 @@ def test_demonstrator_follows_sliders_toggle_and_design(
     assert r.wrench[1] == 3.0 and sess.design == design  # panel state, not a design edit
     np.testing.assert_allclose(allocation(design).matrix @ r.squared_speeds, r.wrench,
                                atol=1e-9)
+    hidden = demo.thrust.points.copy()  # the 3D arrows are not sent while hidden…
+    demo.sliders[1].value = 2.0
+    demo._slider(1)
+    np.testing.assert_array_equal(demo.thrust.points, hidden)
+    demo.show_3d.value = True  # …and drawn when shown
+    demo._toggle_3d()
+    demo.sliders[1].value = 3.0
+    demo._slider(1)
+    r = demo.response
     assert demo.thrust.points.shape == (6, 2, 3)
     np.testing.assert_allclose(demo.force.points[0, 1], [0.0, 3.0 / demo._ranges[0] * FORCE_M,
                                                         r.wrench[2] / demo._ranges[0] * FORCE_M],

@@ -356,7 +356,10 @@ class ConstraintsPanel:
             _, mesh, lines, dot, label, _ = self._force_nodes
             if not same:  # same nodes, new geometry: no node is re-created
                 drawn = (vertices * scale).astype(np.float32)
-                mesh.vertices, mesh.faces = drawn, triangles(drawn, poly.facets)
+                faces = triangles(drawn, poly.facets)
+                mesh.vertices = drawn
+                if not np.array_equal(faces, mesh.faces):  # the same facets: not re-sent
+                    mesh.faces = faces
                 lines.points = edges(drawn, poly.facets)
                 self._force_vertices = vertices
                 self._set_reference_force_set(session, ref, scale)

@@ -15,7 +15,8 @@ panel (``timings`` records each redraw's server-side seconds).
 
 Scene tree::
 
-    /demonstrator                   root (hidden unless "Show in 3D")
+    /demonstrator                   root (hidden unless "Show in 3D"; its arrows are only
+                                    updated while shown, and redrawn when it is turned on)
     /demonstrator/thrust            n arrows: rotor i's thrust b·ω_i² along its axis
     /demonstrator/force_gizmo       translate-only gizmo; its position is F·FORCE_M/force range
     /demonstrator/force             arrow from the body origin to the gizmo (F)
@@ -257,6 +258,8 @@ class DemonstratorPanel:
         self.torque_gizmo.wxyz = self._torque_wxyz()
 
     def _toggle_3d(self) -> None:
+        if self.show_3d.value:
+            self.redraw()  # the arrows are only kept up to date while shown
         self.root.visible = bool(self.show_3d.value)
         if self.show_3d.value and self._session is not None:  # close up on the vehicle
             camera = self._session.client.camera
@@ -283,7 +286,12 @@ class DemonstratorPanel:
         self.response = r
         _set(self.status, status_html(r, parallel=parallel))
         _set(self.rotors, rotors_html(r))
-        shown = comparator_design(design) if parallel else design
+        if self.show_3d.value:  # hidden arrows are not sent: each update costs the page
+            self._draw_scene(comparator_design(design) if parallel else design, r)
+        self.timings.append(time.perf_counter() - t0)
+
+    def _draw_scene(self, shown: Design, r: Any) -> None:
+        """The thrust, force, achieved-force and torque arrows of response ``r``."""
         geometry = rotor_geometry(shown)
         thrust_n = shown.rotor.thrust_coeff * r.squared_speeds
         full = shown.rotor.thrust_coeff * shown.rotor.max_speed_rad_s ** 2
@@ -303,7 +311,6 @@ class DemonstratorPanel:
         self.achieved.visible = not r.in_column_space
         tau = self.wrench[3:] / self._ranges[1] * TORQUE_M
         self.torque.points = _arrow(RING_AT, RING_AT + tau)
-        self.timings.append(time.perf_counter() - t0)
 
 
 def _arrow(start: np.ndarray, end: np.ndarray) -> np.ndarray:
