@@ -268,3 +268,25 @@ def test_every_preset_draws_against_a_pinned_one(session: Session) -> None:
             keys = [r[0] for r in table_text(readouts.compare.content)]
             n = max(a.airframe.rotor_count, b.airframe.rotor_count)
             assert f"rotor {n} hover speed (rad/s)" in keys
+
+
+def test_chart_ranges_hold_the_pinned_curves(session: Session) -> None:
+    """A pinned A with a much larger span has higher ε_τ and isocline points than B: the
+    charts' y ranges hold A's series too (nothing of A is cut off)."""
+    wide = with_changes(PROTOTYPE, "airframe", cross_span_m=1.6)
+    assert session.propose(wide)
+    session.pin()
+    assert session.propose(PROTOTYPE)
+    assert session.state.wait_shown()
+    efficiency = _panel(session, EfficiencyPanel)
+    # (ε_n and the isoclines grow without bound towards β = 90°: the ranges cut those off)
+    for plot, label in ((efficiency.torque_plot,
+                         "A: ε_τx=ε_τy, A's sign relation (grey, dash-dot)"),
+                        (efficiency.torque_plot, "A's design (grey dot)"),
+                        (efficiency.yaw_plot, "A: ε_τz, A's sign relation (grey, dash-dot)"),
+                        (efficiency.iso_plot, "A's design (β, L) (grey dot)")):
+        assert np.nanmax(_series(plot, label)) <= plot.scales["y"]["range"][1], label
+    a_curve = _series(efficiency.torque_plot, "A: ε_τx=ε_τy, A's sign relation (grey, dash-dot)")
+    b_curve = _series(efficiency.torque_plot, "ε_τx=ε_τy, sgn α = −q₁ (solid)")
+    assert np.nanmax(a_curve) > 1.5 * np.nanmax(b_curve)
+    assert np.nanmax(b_curve) < 0.5 * efficiency.torque_plot.scales["y"]["range"][1]

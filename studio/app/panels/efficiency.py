@@ -187,9 +187,8 @@ class EfficiencyPanel:
         view = {
             "torque_marks": frozenset({6}), "yaw_marks": frozenset({3}),
             "iso_marks": frozenset({len(iso_data) - 1}),
-            "torque": torque, "torque_scales": plots.scales(y=(0.0, plots.nice_ceil(torque_top))),
-            "yaw": yaw, "yaw_scales": plots.scales(y=(0.0, plots.nice_ceil(yaw_top))),
-            "iso": iso_data, "iso_scales": plots.scales(y=(0.0, plots.nice_ceil(iso_top))),
+            "torque": torque, "torque_top": torque_top, "yaw": yaw, "yaw_top": yaw_top,
+            "iso": iso_data, "iso_top": iso_top,
             "table": self._table(design, eff, comp, float(t63.eps_tau_xy)),
         }
         self._memo = (design, view)
@@ -215,6 +214,10 @@ class EfficiencyPanel:
             "yaw": ((grid, (curves.eps_tau_z[row],)),
                     (point, (np.array([curves.eps_tau_z[row, at]]),))),
             "iso": ((iso_beta, (np.array([a.cross_span_m]),)),),
+            "torque_top": 1.15 * float(np.nanmax(curves.eps_tau_x[row])),
+            "yaw_top": 1.1 * float(np.nanmax(np.where(np.isfinite(curves.eps_tau_z[row]),
+                                                      curves.eps_tau_z[row], 0.0))),
+            "iso_top": 1.1 * a.cross_span_m,
         }
         self._reference_memo = (reference, view)
         return view
@@ -232,9 +235,10 @@ class EfficiencyPanel:
         else:
             for name, plot in self._plots.items():
                 plot.data = self._merged(view, reference, name)
-        plots.set_scales(self.torque_plot, view["torque_scales"])
-        plots.set_scales(self.yaw_plot, view["yaw_scales"])
-        plots.set_scales(self.iso_plot, view["iso_scales"])
+        ref_view = None if reference is None else self.reference_view(reference)
+        for name, plot in self._plots.items():  # the y range holds A's curves too
+            top = max(view[f"{name}_top"], 0.0 if ref_view is None else ref_view[f"{name}_top"])
+            plots.set_scales(plot, plots.scales(y=(0.0, plots.nice_ceil(top))))
         self.table.content = view["table"]
 
     def _merged(self, view: dict[str, Any], reference: Design | None,
