@@ -188,6 +188,15 @@ class Design:
         """d/b (m)."""
         return self.rotor.drag_coeff / self.rotor.thrust_coeff
 
+    @property
+    def flying_mass_kg(self) -> float:
+        """What the rotors lift (kg): the body's m* plus, with an arm, its links and payload.
+        The seed's Chapter 4 analysis (Readouts, metrics) uses m* alone; the firmware
+        exports (``MOT_THST_HOVER``, the SITL frame model) use this."""
+        arm = self.manipulator
+        extra = 0.0 if arm is None else arm.arm_mass_kg + arm.payload_kg
+        return float(self.body.mass_kg) + extra
+
 
 def cross_check(design: Design) -> list[Problem]:
     """Checks that involve more than one field."""

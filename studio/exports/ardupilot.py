@@ -90,7 +90,8 @@ def _hover_parm_lines(f: MixerFactors) -> list[str]:
         "# MOT_THST_EXPO = 0 tells ArduPilot the ESC output is already thrust-linear;",
         "# if your ESC/motor is not, measure its curve and set MOT_THST_EXPO to match.",
         *firmware_params.parm_lines(),
-        f"# Hover thrust fraction from the design's weight: {num(f.hover_throttle, 4)}",
+        f"# Hover thrust fraction from the flying weight (body, arm, payload): "
+        f"{num(f.hover_throttle, 4)}",
     ]
     if hover != f.hover_throttle:
         lines.append(f"# (outside ArduPilot's range {lo}..{hi}; clamped)")
@@ -394,8 +395,9 @@ def flashing_md(design: Design, *, six_dof: bool, mapping: MotorMap | None,
         f"`MOT_YAW_HEADROOM = {firmware_params.MOT_YAW_HEADROOM}` (ArduPilot's defaults); thrust "
         "fraction t gives PWM = PWM_MIN + (PWM_MAX − PWM_MIN)·(SPIN_MIN + (SPIN_MAX − "
         "SPIN_MIN)·t). Calibrate your ESCs to this PWM range.",
-        f"- `MOT_THST_HOVER` is set to the design's hover fraction {num(f.hover_throttle, 4)} "
-        "(ArduPilot keeps learning it).",
+        f"- `MOT_THST_HOVER` is set to the design's hover fraction {num(f.hover_throttle, 4)}: "
+        "the flying weight (body, and the arm with its payload when there is one) over the "
+        "thrust of full throttle (ArduPilot keeps learning it).",
         "- Every exported factor passed the studio's checks before this folder was written; "
         "the results are in `manifest.json`.",
     ]

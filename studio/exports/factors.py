@@ -103,7 +103,8 @@ class MixerFactors:
     max_speed_rad_s: float
     """ω_max (rad/s): thrust fraction 1 means ω = ω_max (ω² = ω_max²)."""
     hover_throttle: float
-    """Throttle (thrust fraction of the throttle factors) that holds the design's weight."""
+    """Throttle (thrust fraction of the throttle factors) that holds the flying weight
+    (:attr:`studio.design.Design.flying_mass_kg`: body, arm and payload)."""
     positions_flu_m: Mat
     """(n, 3) rotor positions, FLU (m)."""
     positions_frd_m: Mat
@@ -257,7 +258,7 @@ def mixer_factors(design: Design) -> MixerFactors:
     return factors_from(
         allocation(design), rotor_geometry(design),
         max_speed_rad_s=design.rotor.max_speed_rad_s,
-        weight_n=design.body.mass_kg * GRAVITY_M_S2,
+        weight_n=design.flying_mass_kg * GRAVITY_M_S2,  # body, arm and payload
     )
 
 

@@ -238,7 +238,7 @@ def test_the_non_level_checks_catch_a_thrust_frame_rotated_the_wrong_way(monkeyp
 
 
 def test_a_heavy_design_is_bounded_by_full_thrust_not_by_rho() -> None:
-    heavy = with_changes(PROTO, "body", mass_kg=5.2)  # hover throttle ≈ 0.58
+    heavy = with_changes(PROTO, "body", mass_kg=5.2)  # with the arm: hover throttle ≈ 0.65
     f = mixer_factors(heavy)
     result, parm, motors = _six_dof(heavy)
     lean = result.report["lean_authority"]["lean_limit"]

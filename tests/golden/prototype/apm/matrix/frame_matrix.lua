@@ -20,7 +20,7 @@
 --     the .parm bounds the lean targets to stay within it (FLASHING.md);
 --   roll, pitch, yaw: each scaled so its largest |factor| is 0.5, like ArduPilot's
 --     standard frames; one unit = 7.8956 / 9.117 / 8.208 N*m.
--- omega_max = 750 rad/s; hover throttle = 0.3565.
+-- omega_max = 750 rad/s; hover throttle = 0.4260.
 -- STABILIZE-style flight: roll, pitch, yaw and throttle only (forward/right unused).
 -- The firmware re-normalises roll/pitch/yaw to 0.5 and throttle to 1 (no change here).
 
