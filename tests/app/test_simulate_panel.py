@@ -15,12 +15,12 @@ import pytest
 
 from studio.app.panels.simulate import (
     SimulatePanel,
-    SimulationJob,
     chart_data,
     decimate,
     sample_at,
     verdict_html,
 )
+from studio.app.sim_runs import SimulationJob
 from studio.design import load, with_changes
 from studio.scenarios import run_scenario
 
