@@ -10,8 +10,10 @@ no network: plotly.js comes from the plotly package.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import html
-from collections.abc import Callable
+import logging
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from studio.design import Design, short_hash
@@ -22,6 +24,11 @@ FORMATS: tuple[str, ...] = ("html", "svg", "png")
 
 RENDER_TIMEOUT_S = 120.0
 """Longest wait for one image from the browser (s)."""
+
+BROWSER_LOGGERS: tuple[str, ...] = ("choreographer", "kaleido", "logistro")
+"""Loggers of kaleido's browser driver, kept off the user's stderr while images render: a
+garbled message on Chromium's pipe was logged there as a traceback (and dropped); a render
+that really fails raises :class:`FigureError` with one sentence instead."""
 
 PLOTLY_JS = "plotly.min.js"
 """File name of the plotly.js bundle the HTML figures load (written once per folder)."""
@@ -74,9 +81,30 @@ def figure_images(figs: list[tuple[str, Any]], fmt: str, *,
         return out
 
     try:
-        return asyncio.run(render())
+        with quiet_browser_logs():
+            return asyncio.run(render())
     except Exception as exc:
         raise FigureError(_no_browser(exc)) from None
+
+
+@contextlib.contextmanager
+def quiet_browser_logs() -> Iterator[None]:
+    """Silence the :data:`BROWSER_LOGGERS` (and every logger below them) for the block."""
+    manager = logging.Logger.manager
+    loggers = [logging.getLogger(name) for name in BROWSER_LOGGERS]
+    loggers += [lg for name, lg in list(manager.loggerDict.items())
+                if isinstance(lg, logging.Logger) and name.split(".")[0] in BROWSER_LOGGERS]
+    saved = [(lg, lg.level, lg.disabled) for lg in loggers]
+    for lg in loggers:
+        lg.disabled = True  # existing loggers drop every record;
+        if lg.name in BROWSER_LOGGERS:
+            lg.setLevel(logging.CRITICAL + 1)  # ones created meanwhile inherit this level
+    try:
+        yield
+    finally:
+        for lg, level, disabled in saved:
+            lg.setLevel(level)
+            lg.disabled = disabled
 
 
 def _no_browser(exc: BaseException) -> str:
