@@ -20,7 +20,7 @@ from studio.app.presentation import PresentationPanel, set_presentation
 from studio.app.server import StudioServer
 from studio.app.session import Session
 from studio.design import load_preset, with_changes
-from studio.design.code import design_code
+from studio.design.code import design_code, design_from_code
 from studio.figures.registry import figure_by_key
 from studio.lessons import CAMERA_VIEWS, shipped_lessons
 
@@ -237,5 +237,33 @@ def test_presentation_mode_and_copy_link_run_page_scripts(
     assert share.presentation.value is True
     set_presentation(sess, False)
     assert share.presentation.value is False
+    assert _wait(lambda: any(design_code(sess.design) in s and "searchParams.set" in s
+                             for s in _scripts(client)))
+
+
+def test_a_code_too_long_for_a_link_is_offered_to_paste(
+        session: tuple[FakeClient, Session]) -> None:
+    """A design whose code would make an address longer than the server reads (a long
+    non-ASCII description) gets no link: a warning says why and what to do instead."""
+    import dataclasses
+
+    from studio.app.panels.share import LINK_MAX_CODE_CHARS
+
+    client, sess = session
+    share = _panel(sess, SharePanel)
+    long_text = "".join(chr(0x4E00 + (i * 7919) % 20000) for i in range(2000))
+    big = dataclasses.replace(sess.design, description=long_text)
+    assert sess.propose(big) and sess.state.wait_shown()
+    code = design_code(big)
+    assert len(code) > LINK_MAX_CODE_CHARS
+    share.copy_link()
+    warning = sess.message("share") or ""
+    assert f"{len(code):,} characters" in warning and "too long for a link" in warning
+    time.sleep(0.3)
+    assert not any(code in s and "searchParams.set" in s for s in _scripts(client))
+    assert design_from_code(code) == big  # the code itself still loads (paste it)
+    assert sess.propose(load_preset("prototype")) and sess.state.wait_shown()
+    share.copy_link()  # a short code gets its link again and the warning goes
+    assert sess.message("share") is None
     assert _wait(lambda: any(design_code(sess.design) in s and "searchParams.set" in s
                              for s in _scripts(client)))

@@ -30,6 +30,11 @@ LOAD_LABEL = "Load design code"
 """Label of the code entry (the page script looks for it)."""
 LOAD_BUTTON = "Load"
 """Label of the load button (the page script presses it)."""
+LINK_MAX_CODE_CHARS = 7_000
+"""Longest design code put in a link: the studio's server (the ``websockets`` HTTP parser under
+viser) reads request lines of at most 8 KiB and drops longer ones without an answer, and the
+address around the code takes some of it. Longer codes (possible with a long non-ASCII
+description or many arm rows; every preset is under 1.2 k) are offered as a code to paste."""
 LINK_JS = """(() => { const u = new URL(window.location.href); u.searchParams.set('design', CODE);
   const link = u.toString(); const el = document.getElementById('studio-design-link');
   if (el) { el.textContent = link; el.dataset.link = link; }
@@ -120,7 +125,16 @@ class SharePanel:
         """Put the link of the current design on the clipboard and under the code."""
         session = self._session
         assert session is not None
-        self._run(LINK_JS.replace("CODE", json.dumps(design_code(session.design))))
+        code = design_code(session.design)
+        if len(code) > LINK_MAX_CODE_CHARS:
+            session.show_message(
+                "share", f"This design's code is {len(code):,} characters: too long for a link "
+                f"(at most {LINK_MAX_CODE_CHARS:,}; a longer address gets no answer from the "
+                f"studio's server). Copy the design code below into “{LOAD_LABEL}” of any "
+                "studio instead, or use “Download design (.toml)”.", kind="warning")
+            return
+        session.clear_message("share")
+        self._run(LINK_JS.replace("CODE", json.dumps(code)))
 
     def load_code(self, code: str) -> bool:
         """Make the design of ``code`` the session's design (validated, one undo step); a
