@@ -25,8 +25,8 @@ FORMAT_VERSION = 1
 """The lesson-file format this studio reads (``format = 1``)."""
 
 PANELS: tuple[str, ...] = ("Readouts", "Constraints", "Efficiency", "Scene", "Arm", "Simulate",
-                           "Learn")
-"""Tab names a step may open."""
+                           "Optimise", "Learn", "Demonstrator")
+"""Tab names a step may open (every tab of the studio's analysis panel)."""
 
 CAMERA_VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
     "default": ((-1.45, -0.86, 0.86), (0.15, 0.0, 0.2)),

@@ -267,3 +267,11 @@ def test_a_code_too_long_for_a_link_is_offered_to_paste(
     assert sess.message("share") is None
     assert _wait(lambda: any(design_code(sess.design) in s and "searchParams.set" in s
                              for s in _scripts(client)))
+
+
+def test_every_tab_a_lesson_may_open_is_a_tab_of_the_page(
+        session: tuple[FakeClient, Session]) -> None:
+    from studio.lessons.model import PANELS as LESSON_TABS
+
+    _client, sess = session
+    assert list(sess._tabs) == list(LESSON_TABS)  # the same tabs, in the page's order
