@@ -28,6 +28,19 @@ PANELS: tuple[str, ...] = ("Readouts", "Constraints", "Efficiency", "Scene", "Ar
                            "Optimise", "Learn", "Demonstrator")
 """Tab names a step may open (every tab of the studio's analysis panel)."""
 
+VIEW_OPTIONS: dict[str, str] = {
+    "yaw_ratio": "the Constraints tab's yaw ratio u′6/u′3 of the roll/pitch slice, "
+                 "a number in -0.5 … 0.5",
+    "attitude_polytope": "show the attitude polytope in 3D, true or false",
+    "force_set": "show the attainable force set in 3D, true or false",
+    "rotor_numbers": "show the rotor numbers in 3D, true or false",
+    "thrust_axes": "show the thrust axes in 3D, true or false",
+}
+"""View options a step may set (``view = { yaw_ratio = 0.2, force_set = false }``) → what
+each is and what it takes; the panels apply them (``apply_view`` in :mod:`studio.app.panels`)."""
+YAW_RATIO_RANGE = (-0.5, 0.5)
+"""Range of ``view.yaw_ratio`` (the slider's own range; a design's yaw limit may be less)."""
+
 CAMERA_VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
     "default": ((-1.45, -0.86, 0.86), (0.15, 0.0, 0.2)),
     "top": ((0.0, 0.0, 2.4), (0.0, 0.0, 0.0)),
@@ -118,6 +131,8 @@ class Step:
     """(dotted key, value) when the step changes one parameter of the previous design."""
     claims: tuple[Claim, ...]
     """The step's checked claims."""
+    view: tuple[tuple[str, Any], ...] = ()
+    """View options the step sets (keys of :data:`VIEW_OPTIONS`), in file order."""
 
 
 @dataclass(frozen=True)
@@ -294,7 +309,32 @@ def _claim(raw: Any, where: str, r: _Reader, has_compare: bool) -> Claim | None:
 
 
 _STEP_KEYS = ("title", "panel", "camera", "text", "equations", "design", "parameter",
-              "compare", "scenario", "claims")
+              "compare", "scenario", "claims", "view")
+
+
+def _view(raw: Any, where: str, r: _Reader) -> tuple[tuple[str, Any], ...]:
+    """The validated ``view`` table of a step (refusals recorded in ``r``)."""
+    if not isinstance(raw, dict):
+        r.bad(where, raw, "a table of view options, e.g. { yaw_ratio = 0.2 }; options: "
+                          + ", ".join(VIEW_OPTIONS))
+        return ()
+    out: list[tuple[str, Any]] = []
+    for key, value in raw.items():
+        if key not in VIEW_OPTIONS:
+            r.bad(f"{where}.{key}", value, "one of the view options: " + ", ".join(VIEW_OPTIONS))
+            continue
+        if key == "yaw_ratio":
+            lo, hi = YAW_RATIO_RANGE
+            ok = (isinstance(value, int | float) and not isinstance(value, bool)
+                  and lo <= float(value) <= hi)
+            value = float(value) if ok else value
+        else:
+            ok = isinstance(value, bool)
+        if not ok:
+            r.bad(f"{where}.{key}", value, VIEW_OPTIONS[key])
+            continue
+        out.append((key, value))
+    return tuple(out)
 
 
 def _step(raw: Any, where: str, r: _Reader,
@@ -363,6 +403,7 @@ def _step(raw: Any, where: str, r: _Reader,
         claims_raw = []
     claims = [_claim(c, f"{where}.claims[{k}]", r, "compare" in raw)
               for k, c in enumerate(claims_raw)]
+    view = _view(raw["view"], f"{where}.view", r) if "view" in raw else ()
     if design is None:
         r.design_broken = True
         return None, None
@@ -370,7 +411,8 @@ def _step(raw: Any, where: str, r: _Reader,
         return None, design
     return Step(title=title, panel=str(panel), camera=str(camera), text=text,
                 equations=tuple(eqs), design=design, compare=compare, scenario=scenario,
-                parameter=parameter, claims=tuple(c for c in claims if c is not None)), design
+                parameter=parameter, claims=tuple(c for c in claims if c is not None),
+                view=view), design
 
 
 def parse_lesson(text: str, *, source: str = "", order: int = 0) -> Lesson:

@@ -275,3 +275,40 @@ def test_every_tab_a_lesson_may_open_is_a_tab_of_the_page(
 
     _client, sess = session
     assert list(sess._tabs) == list(LESSON_TABS)  # the same tabs, in the page's order
+
+
+def test_a_step_sets_its_view_options_in_the_page(
+        session: tuple[FakeClient, Session]) -> None:
+    """The "±15 % yaw" step of the saturation lesson moves the Constraints tab's yaw-ratio
+    slider to the ratio its claims are about, and the slice drawn is that slice; every
+    view option of the lesson format is applied by some panel."""
+    from studio.app.panels.airframe import AirframePanel
+    from studio.app.panels.constraints import ConstraintsPanel
+    from studio.lessons.model import VIEW_OPTIONS
+
+    _client, sess = session
+    learn = _panel(sess, LearnPanel)
+    constraints = _panel(sess, ConstraintsPanel)
+    airframe = _panel(sess, AirframePanel)
+    lesson = next(x for x in shipped_lessons() if x.id == "rotor-saturation")
+    index = next(i for i, s in enumerate(lesson.steps) if dict(s.view).get("yaw_ratio") == 0.15)
+    learn.pick.value = learn.pick.options[[x.id for x in learn.lessons].index(lesson.id)]
+    learn._pick()
+    learn.go(index)
+    assert sess.state.wait_shown()
+    assert constraints.yaw_ratio.value == pytest.approx(0.15)
+    assert "u′₆/u′₃ = +0.15" in constraints.slice_info.content
+    learn.go(index - 1)  # the zero-yaw step sets the slider back and shows the polytope
+    assert constraints.yaw_ratio.value == 0.0 and constraints.show_attitude.value is True
+    handles = {"attitude_polytope": constraints.show_attitude,
+               "force_set": constraints.show_force_set,
+               "rotor_numbers": airframe.show_labels, "thrust_axes": airframe.show_thrust}
+    assert set(handles) | {"yaw_ratio"} == set(VIEW_OPTIONS)
+    for key, handle in handles.items():
+        for value in (False, True):
+            for panel in sess.panels:
+                apply = getattr(panel, "apply_view", None)
+                if apply is not None:
+                    apply(sess, {key: value})
+            assert handle.value is value, key
+    assert all(r["label"].visible for r in airframe._rotors)

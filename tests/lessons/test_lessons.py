@@ -22,7 +22,7 @@ from studio.lessons import (
 )
 from studio.lessons.claims import check, evaluate, evaluate_lesson
 from studio.lessons.metrics import METRICS
-from studio.lessons.model import Claim
+from studio.lessons.model import VIEW_OPTIONS, Claim
 
 ISSUE_LESSONS = ("lean-vs-tilt", "tilt-buys-actuation", "alpha-sign-and-spin", "rotor-saturation",
                  "rotor-count", "cross-span", "the-arm", "control")
@@ -159,6 +159,13 @@ def _problems(text: str) -> list[str]:
     (("[[steps]]", "[[steps]]\ncolour = \"red\""), "steps[0].colour", "unknown key"),
     (('design = { preset = "prototype" }', 'parameter = { key = "airframe.tilt_deg", value = 1 }'),
      "steps[0].parameter", "earlier step"),
+    (('camera = "top"', 'camera = "top"\nview = { zoom = 2 }'), "steps[0].view.zoom",
+     "yaw_ratio"),
+    (('camera = "top"', 'camera = "top"\nview = { yaw_ratio = 0.9 }'), "steps[0].view.yaw_ratio",
+     "-0.5 … 0.5"),
+    (('camera = "top"', 'camera = "top"\nview = { force_set = "yes" }'),
+     "steps[0].view.force_set", "true or false"),
+    (('camera = "top"', 'camera = "top"\nview = 3'), "steps[0].view", "a table of view options"),
 ])
 def test_bad_lessons_are_refused_naming_the_key(edit, key, words):
     old, new = edit
@@ -218,8 +225,16 @@ def test_every_metric_and_panel_is_documented():
     doc = (Path(__file__).resolve().parents[2] / "docs" / "LESSONS.md").read_text()
     for name in METRICS:
         assert f"| `{name}` |" in doc, name
-    for name in (*PANELS, *CAMERA_VIEWS):
+    for name in (*PANELS, *CAMERA_VIEWS, *VIEW_OPTIONS):
         assert f"`{name}`" in doc, name
+
+
+def test_a_view_is_parsed_in_file_order():
+    text = MINIMAL.replace('camera = "top"',
+                           'camera = "top"\nview = { force_set = false, yaw_ratio = 0.25 }', 1)
+    (step,) = parse_lesson(text).steps
+    assert step.view == (("force_set", False), ("yaw_ratio", 0.25))
+    assert parse_lesson(MINIMAL).steps[0].view == ()
 
 
 def test_a_bad_claim_does_not_cascade_into_later_steps():

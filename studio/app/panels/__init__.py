@@ -43,6 +43,9 @@ The interface (exact)::
   session calls it for every proposed design *before* accepting it: if it raises,
   the change is refused as a whole with a message naming the panel, and the page,
   "Download design" and undo keep the last good design. Keep it pure and fast.
+- Optional ``apply_view(session, options)`` applies the lesson view options
+  (:data:`studio.lessons.model.VIEW_OPTIONS`, a dict) the panel owns and ignores the rest;
+  the Learn panel calls it on every panel when a lesson step sets ``view``.
 - Optional ``close(session)`` is called when the tab disconnects (stop threads).
 
 Session API for panels: ``session.design`` (latest accepted design, which may

@@ -153,6 +153,15 @@ class AirframePanel:
             self._auto = (canvas, auto[1])
         session.client.flush()
 
+    def apply_view(self, session: Session, options: dict[str, Any]) -> None:
+        """Lesson view options this panel owns: ``rotor_numbers`` and ``thrust_axes``."""
+        if "rotor_numbers" in options:
+            self.show_labels.value = bool(options["rotor_numbers"])
+        if "thrust_axes" in options:
+            self.show_thrust.value = bool(options["thrust_axes"])
+        if "rotor_numbers" in options or "thrust_axes" in options:
+            self._toggle()
+
     def _toggle(self) -> None:
         for rotor in self._rotors:
             rotor["label"].visible = self.show_labels.value

@@ -140,6 +140,21 @@ class ConstraintsPanel:
             self.show_force_set.on_update(session.guarded(lambda _e: self._visibility()))
             gui.add_markdown(notes.WRENCH_SET)
 
+    def apply_view(self, session: Session, options: dict[str, Any]) -> None:
+        """Lesson view options (:data:`studio.lessons.model.VIEW_OPTIONS`) this panel owns:
+        ``yaw_ratio`` (clamped to the slider's range for the design), ``attitude_polytope``
+        and ``force_set``."""
+        if "yaw_ratio" in options:
+            ratio = min(max(float(options["yaw_ratio"]), self.yaw_ratio.min), self.yaw_ratio.max)
+            self.yaw_ratio.value = ratio
+            self._draw_slice(session, session.state.shown or session.design)
+        if "attitude_polytope" in options:
+            self.show_attitude.value = bool(options["attitude_polytope"])
+        if "force_set" in options:
+            self.show_force_set.value = bool(options["force_set"])
+        if "attitude_polytope" in options or "force_set" in options:
+            self._visibility()
+
     def _visibility(self) -> None:
         for node in self._attitude_nodes:
             node.visible = self.show_attitude.value

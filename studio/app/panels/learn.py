@@ -229,8 +229,8 @@ class LearnPanel:
         self.go(self._step_options().index(self.step_pick.value))
 
     def go(self, index: int) -> None:
-        """Show step ``index`` of the picked lesson: its design (one undo step), tab and
-        camera view, and its text on the lesson card."""
+        """Show step ``index`` of the picked lesson: its design (one undo step), tab, view
+        options and camera view, and its text on the lesson card."""
         session = self._session
         assert session is not None
         steps = self.lesson.steps
@@ -249,6 +249,13 @@ class LearnPanel:
         self._show_card(session.design)
         self.card.visible = True
         self.open_tab(step.panel)
+        if step.view:  # each panel applies the view options it owns
+            options = dict(step.view)
+            with session.client.atomic():
+                for panel in session.panels:
+                    apply = getattr(panel, "apply_view", None)
+                    if apply is not None:
+                        apply(session, options)
         position, look_at = CAMERA_VIEWS[step.camera]
         camera = session.client.camera
         camera.position = position
