@@ -115,8 +115,8 @@ class AirframePanel:
             self.show_labels.on_update(session.guarded(lambda _e: self._toggle()))
             self.show_thrust.on_update(session.guarded(lambda _e: self._toggle()))
             self.show_ghost = session.gui.add_checkbox(
-                "Ghost of A", True, hint="While a design A is pinned (Compare), draw its "
-                "airframe as a translucent grey outline behind the design being edited")
+                "Ghost of A", True, hint="While a design A is pinned (Compare two designs), draw "
+                "its arms, propeller rims and thrust axes as a dark grey outline")
             self.show_ghost.on_update(session.guarded(lambda _e: self._toggle()))
             self.views = session.gui.add_button_group("View", VIEW_BUTTONS)
             self.views.on_click(session.guarded(lambda e: self.set_view(session, e.target.value)))

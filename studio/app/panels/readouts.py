@@ -187,7 +187,6 @@ class ReadoutsPanel:
         _set(self.forces, forces)
         _set(self.compensation, compensation)
 
-
     def _redraw_compare(self) -> None:
         pair = self._compared
         _set(self.compare, "" if pair is None else comparison_html(
