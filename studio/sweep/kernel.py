@@ -84,6 +84,38 @@ def _null_vector(a: Mat, r: int, out: Mat, piv: NDArray[np.int64]
 
 
 @numba.njit(cache=True, nogil=True)
+def _supports(nu: Mat, g: Mat, h: Mat, r: int, n: int) -> tuple[float, float, float, float]:
+    """``(offp, offm, sp, sm)`` of the plane pair ±ν: the support values Σ max(±ν·g_i, 0)
+    of the generators ``g (r, n)`` and the slacks of ``h (r,)`` in both half-spaces."""
+    offp = 0.0
+    offm = 0.0
+    for i in range(n):
+        p = 0.0
+        for j in range(r):
+            p += nu[j] * g[j, i]
+        if p > 0.0:
+            offp += p
+        else:
+            offm -= p
+    nh = 0.0
+    for j in range(r):
+        nh += nu[j] * h[j]
+    return offp, offm, offp - nh, offm + nh
+
+
+@numba.njit(cache=True, nogil=True)
+def _tighten(t: Mat, k: int, v: float, spc: float, smc: float, tol: float) -> None:
+    """Lower the margins ``t[k]`` (+e_k) and ``t[6 + k]`` (−e_k) by the plane pair whose
+    normal has component ``v`` along e_k and clipped slacks ``spc``, ``smc``."""
+    if v > tol:
+        t[k] = min(t[k], spc / v)
+        t[6 + k] = min(t[6 + k], smc / v)
+    elif v < -tol:
+        t[6 + k] = min(t[6 + k], spc / -v)
+        t[k] = min(t[k], smc / -v)
+
+
+@numba.njit(cache=True, nogil=True)
 def hover_set_kernel(generators: Mat, basis: Mat, hover: Mat, combos: NDArray[np.int64],
                      tol: float, margins: Mat, disk: Mat, ball: Mat,
                      inside: NDArray[np.bool_]) -> None:  # pragma: no cover - compiled
@@ -120,33 +152,13 @@ def hover_set_kernel(generators: Mat, basis: Mat, hover: Mat, combos: NDArray[np
                 for j in range(r):
                     acc += u[i, j] * nu[j]
                 nu6[i] = acc
-            offp = 0.0
-            offm = 0.0
-            for i in range(n):
-                p = 0.0
-                for j in range(r):
-                    p += nu[j] * g[j, i]
-                if p > 0.0:
-                    offp += p
-                else:
-                    offm -= p
-            nh = 0.0
-            for j in range(r):
-                nh += nu[j] * hr[j]
-            sp = offp - nh
-            sm = offm + nh
+            offp, offm, sp, sm = _supports(nu, g, hr, r, n)
             slack_min = min(slack_min, sp, sm)
             scale = max(scale, offp, offm)
             spc = max(sp, 0.0)
             smc = max(sm, 0.0)
             for k in range(6):
-                v = nu6[k]
-                if v > tol:
-                    t[k] = min(t[k], spc / v)
-                    t[6 + k] = min(t[6 + k], smc / v)
-                elif v < -tol:
-                    t[6 + k] = min(t[6 + k], spc / -v)
-                    t[k] = min(t[k], smc / -v)
+                _tighten(t, k, nu6[k], spc, smc, tol)
             nxy = np.sqrt(nu6[0] * nu6[0] + nu6[1] * nu6[1])
             if nxy > tol:
                 dmin = min(dmin, min(spc, smc) / nxy)
@@ -194,21 +206,7 @@ def hover_set_kernel_symmetric(generators: Mat, hover: Mat, reps: NDArray[np.int
                     m[k, j] = g[j, col]
             if not _null_vector(m, r, nu, piv):
                 continue
-            offp = 0.0
-            offm = 0.0
-            for i in range(n):
-                p = 0.0
-                for j in range(r):
-                    p += nu[j] * g[j, i]
-                if p > 0.0:
-                    offp += p
-                else:
-                    offm -= p
-            nh = 0.0
-            for j in range(r):
-                nh += nu[j] * hover[j]
-            sp = offp - nh
-            sm = offm + nh
+            offp, offm, sp, sm = _supports(nu, g, hover, r, n)
             slack_min = min(slack_min, sp, sm)
             scale = max(scale, offp, offm)
             spc = max(sp, 0.0)
@@ -232,12 +230,7 @@ def hover_set_kernel_symmetric(generators: Mat, hover: Mat, reps: NDArray[np.int
                             v = nu[k]
                         if mirror == 1 and (k == 1 or k == 3 or k == 5):
                             v = -v
-                        if v > tol:
-                            t[k] = min(t[k], spc / v)
-                            t[6 + k] = min(t[6 + k], smc / v)
-                        elif v < -tol:
-                            t[6 + k] = min(t[6 + k], spc / -v)
-                            t[k] = min(t[k], smc / -v)
+                        _tighten(t, k, v, spc, smc, tol)
         tol_s = tol * max(scale, 1.0)
         inside[b] = slack_min >= -tol_s
         for k in range(12):
