@@ -122,10 +122,10 @@ def fake_session(studio: Any, *, timeout_s: float = 20.0) -> Iterator[tuple[Fake
             time.sleep(0.02)
 
 
-def wait_until(condition: Any, timeout_s: float = 10.0) -> bool:
-    """Poll ``condition()`` every 20 ms until it is true or ``timeout_s`` has passed; its
+def wait_until(condition: Any, timeout: float = 30.0) -> bool:
+    """Poll ``condition()`` every 20 ms until it is true or ``timeout`` (s) has passed; its
     last value."""
-    deadline = time.monotonic() + timeout_s
+    deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if condition():
             return True

@@ -4,8 +4,6 @@ a studio server with every registered panel, one fake viser client."""
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from typing import Any
 
 import numpy as np
 import pytest
@@ -17,44 +15,29 @@ from studio.app.panels.demonstrator import FORCE_M, DemonstratorPanel
 from studio.app.panels.learn import LearnPanel
 from studio.app.panels.share import SharePanel
 from studio.app.presentation import PresentationPanel, set_presentation
-from studio.app.server import StudioServer
 from studio.app.session import Session
 from studio.design import load_preset, with_changes
 from studio.design.code import design_code, design_from_code
 from studio.figures.registry import figure_by_key
 from studio.lessons import CAMERA_VIEWS, shipped_lessons
 
-from .fake_client import FakeClient, fake_session
-
-
-@pytest.fixture(scope="module")
-def studio() -> Iterator[StudioServer]:
-    server = StudioServer(load_preset("prototype"), host="127.0.0.1", port=0)
-    yield server
-    server.stop()
+from .fake_client import FakeClient, panel_of
+from .fake_client import wait_until as _wait
 
 
 @pytest.fixture
-def session(studio: StudioServer) -> Iterator[tuple[FakeClient, Session]]:
-    with fake_session(studio) as opened:
-        yield opened
+def session(tab: tuple[FakeClient, Session]) -> tuple[FakeClient, Session]:
+    """One headless tab of the module's studio (conftest's ``studio`` and ``tab``)."""
+    return tab
 
 
-def _panel(sess: Session, cls: type) -> Any:
-    return next(p for p in sess.panels if isinstance(p, cls))
+_panel = panel_of
 
 
 def _scripts(client: FakeClient) -> list[str]:
     return [str(m.get("source", "")) for m in client.of_type("RunJavascriptMessage")]
 
 
-def _wait(condition: Any, timeout: float = 30.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return bool(condition())
 
 
 def test_both_panels_are_registered() -> None:

@@ -7,7 +7,6 @@ itself across contexts is tests/app/test_learn_browser.py.)"""
 from __future__ import annotations
 
 import base64
-import time
 import zlib
 from typing import Any
 from urllib.parse import quote
@@ -19,6 +18,7 @@ from studio.design.code import MAX_CODE_CHARS, PREFIX, design_code
 from studio.design.limits import MAX_DESIGN_BYTES
 
 from .conftest import LOAD_TIMEOUT_MS, StudioPage, field_input, open_studio
+from .fake_client import wait_until as _wait
 
 URL_LINE_BYTES = 8_192
 """Longest HTTP request line the studio's server (``websockets``) reads: a longer link gets
@@ -29,13 +29,6 @@ def _share(session: Session) -> SharePanel:
     return next(p for p in session.panels if isinstance(p, SharePanel))
 
 
-def _wait(condition: Any, timeout: float = 30.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.05)
-    return bool(condition())
 
 
 def _open_in(context: Any, url: str) -> StudioPage:

@@ -6,7 +6,6 @@ closed <details>), and every tab strip is styled to stay on one row."""
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
 from html import unescape
 from typing import Any
 
@@ -14,28 +13,19 @@ import pytest
 
 from studio.app.panels.arm import ArmPanel, servo_text
 from studio.app.panels.efficiency import EfficiencyPanel
-from studio.app.server import StudioServer
 from studio.app.session import MESSAGE_LINE_CHARS, TAB_STRIP_CSS, Session, compact_text
-from studio.design import DesignError, Problem, load_preset
+from studio.design import DesignError, Problem
 
-from .fake_client import fake_session
-
-
-@pytest.fixture(scope="module")
-def studio() -> Iterator[StudioServer]:
-    server = StudioServer(load_preset("prototype"), host="127.0.0.1", port=0)
-    yield server
-    server.stop()
+from .fake_client import panel_of
 
 
 @pytest.fixture
-def session(studio: StudioServer) -> Iterator[Session]:
-    with fake_session(studio) as (_, sess):
-        yield sess
+def session(tab: tuple[Any, Session]) -> Session:
+    """The session of one headless tab of the module's studio (conftest's ``tab``)."""
+    return tab[1]
 
 
-def _panel(sess: Session, cls: type) -> Any:
-    return next(p for p in sess.panels if isinstance(p, cls))
+_panel = panel_of
 
 
 def _text(fragment: str) -> str:

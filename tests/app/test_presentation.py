@@ -33,6 +33,7 @@ from studio.app.session import Session
 
 from .conftest import open_studio
 from .fake_client import FakeClient
+from .fake_client import wait_until as _wait
 
 
 def _luminance(rgb: tuple[int, int, int]) -> float:
@@ -64,13 +65,6 @@ def test_set_presentation_without_the_panel_changes_nothing() -> None:
 # -- a real session over a raw websocket -------------------------------------------------
 
 
-def _wait(condition: Any, timeout: float = 30.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.05)
-    return bool(condition())
 
 
 def _panel(sess: Session) -> PresentationPanel:

@@ -17,7 +17,7 @@ from studio.app.session import Session
 from studio.app.uploads import MAX_UPLOAD_BYTES, viser_notification_id
 from studio.design import Design, dumps, load_preset, with_changes
 
-from .fake_client import FakeClient, fake_session
+from .fake_client import FakeClient, fake_session, wait_until
 
 UNDRAWABLE_TILT_DEG = 33.0
 """The tilt :class:`FailingPanel` cannot derive (a stand-in for any design the analysis
@@ -53,13 +53,6 @@ def session(studio: StudioServer) -> Iterator[tuple[FakeClient, Session]]:
         yield opened
 
 
-def wait_until(condition: Any, timeout: float = 20.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return bool(condition())
 
 
 def tilt(design: Design, beta: float) -> Design:
