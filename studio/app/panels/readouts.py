@@ -154,6 +154,7 @@ class ReadoutsPanel:
 
     def __init__(self) -> None:
         self._compared: tuple[Design, Design] | None = None
+        self._memo: tuple[Design, tuple[str, str, str, str]] | None = None
 
     def build(self, session: Session) -> None:
         gui = session.gui
@@ -170,10 +171,16 @@ class ReadoutsPanel:
             gui.add_markdown(notes.READOUTS)
 
     def derive(self, design: Design) -> tuple[str, str, str, str]:
-        """The four HTML blocks of ``design`` (pure; raises if the design cannot be shown)."""
+        """The four HTML blocks of ``design`` (pure; raises if the design cannot be shown).
+        The last result is kept: the session derives before accepting, the redraw reuses."""
+        memo = self._memo
+        if memo is not None and memo[0] == design:
+            return memo[1]
         hover = hover_margins(design)
-        return (badge_html(design), hover_html(design, hover), forces_html(design, hover),
-                compensation_html(design))
+        blocks = (badge_html(design), hover_html(design, hover), forces_html(design, hover),
+                  compensation_html(design))
+        self._memo = (design, blocks)
+        return blocks
 
     def update(self, session: Session, design: Design, previous: Design | None) -> None:
         reference = getattr(session, "reference", None)
