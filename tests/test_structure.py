@@ -34,7 +34,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # core: the design object and what everything else is derived from (the design's
     # [propulsion] section is checked against the parts catalogue and its chain equations)
     ("studio", "design", "conventions", "geometry", "allocation", "reverse", "arrays", "files",
-     "atomic", "propulsion.catalogue", "propulsion.chain"),
+     "atomic", "numba_cache", "propulsion.catalogue", "propulsion.chain"),
     # analysis and physics: pure functions of the design
     ("analysis", "dynamics", "control", "trajectory", "manipulator", "propulsion", "simulate",
      "scenarios", "sweep"),

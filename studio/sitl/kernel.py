@@ -23,7 +23,10 @@ import math
 import numpy as np
 from numba import njit
 
+from studio import numba_cache
 from studio.dynamics import kernel as dk
+
+numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
 
 N = dk.N_BODY
 

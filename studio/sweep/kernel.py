@@ -23,6 +23,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from studio import numba_cache
+
+numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
+
 Mat = NDArray[np.float64]
 
 

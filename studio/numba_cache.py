@@ -1,0 +1,98 @@
+"""Where numba keeps the studio's compiled kernels: one directory per version of their sources.
+
+numba's own cache (``@njit(cache=True)``) checks a compiled function against the modification
+time of the file that holds it, and nothing else. A kernel that calls a function of another
+module — the SITL frame (:mod:`studio.sitl.kernel`) and the simulation loop
+(:mod:`studio.simulate`) call the plant's kernels in :mod:`studio.dynamics.kernel` — keeps its
+compiled code when only that other module changes, so an edited or upgraded studio could go on
+flying the old plant. :func:`configure` therefore points numba at a directory named by a hash
+of every kernel module's source (:data:`KERNEL_MODULES`), of numba's version and of Python's:
+any change to any of them starts a fresh directory, and an unchanged checkout reuses what it
+compiled before.
+
+Each kernel module calls :func:`configure` before its first ``@njit``. Setting
+``NUMBA_CACHE_DIR`` (numba's documented setting) chooses the place yourself; it is then used
+as it is, without the hash.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numba
+from numba.core import config
+
+KERNEL_MODULES: tuple[str, ...] = (
+    "control/kernel.py",
+    "dynamics/kernel.py",
+    "simulate.py",
+    "sitl/kernel.py",
+    "sweep/kernel.py",
+)
+"""Every module of the package (path under ``studio/``) that compiles with ``cache=True``
+(``tests/test_numba_cache.py`` checks that none is missing)."""
+
+CACHE_ROOT_NAME = "multirotor-studio"
+"""Directory under the user's cache directory (``$XDG_CACHE_HOME``, else ``~/.cache``)."""
+
+DIGEST_CHARS = 16
+"""Hex characters of the source hash in the directory's name."""
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def kernel_digest(sources: Mapping[str, bytes], *, numba_version: str,
+                  python_version: str) -> str:
+    """Hex hash of the kernel modules' ``sources`` (path → bytes) and the versions compiled
+    with (pure: the same inputs always give the same name)."""
+    h = hashlib.sha256()
+    for path in sorted(sources):
+        h.update(path.encode() + b"\0" + sources[path] + b"\0")
+    h.update(f"numba {numba_version}; python {python_version}".encode())
+    return h.hexdigest()[:DIGEST_CHARS]
+
+
+def installed_digest() -> str:
+    """:func:`kernel_digest` of the kernel modules installed with this package."""
+    sources = {path: (_PACKAGE / path).read_bytes() for path in KERNEL_MODULES}
+    return kernel_digest(sources, numba_version=numba.__version__,
+                         python_version=".".join(map(str, sys.version_info[:3])))
+
+
+def cache_root() -> Path:
+    """The user's cache directory for the studio (``$XDG_CACHE_HOME`` or ``~/.cache``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / CACHE_ROOT_NAME
+
+
+def cache_dir() -> Path:
+    """The directory the kernels of this installation compile into."""
+    return cache_root() / "numba" / installed_digest()
+
+
+_configured: str | None = None
+
+
+def configure() -> str:
+    """Point numba's cache at :func:`cache_dir` (unless ``NUMBA_CACHE_DIR`` is set; then at
+    that) and return the directory. Idempotent; falls back to a directory under the system's
+    temporary directory, keyed the same way, when the user's cache cannot be written."""
+    global _configured
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return str(config.CACHE_DIR)
+    if _configured is not None and _configured == config.CACHE_DIR:
+        return _configured
+    wanted = cache_dir()
+    try:
+        wanted.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        wanted = Path(tempfile.gettempdir()) / CACHE_ROOT_NAME / "numba" / installed_digest()
+        wanted.mkdir(parents=True, exist_ok=True)
+    config.CACHE_DIR = str(wanted)
+    _configured = str(wanted)
+    return _configured
