@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -374,8 +376,50 @@ def polytope_from_halfspaces(halfspaces: Any, *, axes: tuple[str, str, str], uni
                     axes=axes, units=units)
 
 
-@lru_cache(maxsize=64)
+COMBINATION_CACHE_BYTES = 32 * 1024 * 1024
+"""Most bytes :func:`combinations` keeps cached (least recently used tables go first; a table
+larger than this is built each time, never kept: C(48, 5) alone is 68 MB)."""
+
+_combination_cache: OrderedDict[tuple[int, int], NDArray[np.intp]] = OrderedDict()
+_combination_lock = threading.Lock()
+
+
 def combinations(n: int, k: int) -> NDArray[np.intp]:
-    """(C(n, k), k) read-only index table of all k-subsets of range(n), lexicographic."""
-    return readonly(np.array(list(itertools.combinations(range(n), k)), dtype=np.intp)
-                   .reshape(-1, k))
+    """(C(n, k), k) read-only index table of all k-subsets of range(n), lexicographic (as
+    ``itertools.combinations``), built with numpy and cached up to
+    :data:`COMBINATION_CACHE_BYTES`."""
+    key = (int(n), int(k))
+    with _combination_lock:
+        table = _combination_cache.get(key)
+        if table is not None:
+            _combination_cache.move_to_end(key)
+            return table
+    table = readonly(_combination_table(*key))
+    if table.nbytes <= COMBINATION_CACHE_BYTES:
+        with _combination_lock:
+            _combination_cache[key] = table
+            total = sum(t.nbytes for t in _combination_cache.values())
+            while total > COMBINATION_CACHE_BYTES:
+                _, dropped = _combination_cache.popitem(last=False)
+                total -= dropped.nbytes
+    return table
+
+
+def _combination_table(n: int, k: int) -> NDArray[np.intp]:
+    """All k-subsets of range(n) in lexicographic order, one column at a time: each row is
+    extended by every index above its last one (no Python tuple per subset)."""
+    if k < 0:
+        raise ValueError(f"combinations: k = {k} must be >= 0")
+    if k == 0:
+        return np.zeros((1, 0), dtype=np.intp)
+    if k > n:
+        return np.zeros((0, k), dtype=np.intp)
+    table = np.arange(n - k + 1, dtype=np.intp)[:, None]
+    for column in range(1, k):
+        last = table[:, -1]
+        # room for this column: the rest of the row must still fit below n
+        counts = (n - k + column) - last
+        rows = np.repeat(np.arange(table.shape[0]), counts)
+        offsets = np.arange(rows.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        table = np.column_stack([table[rows], last[rows] + 1 + offsets])
+    return table
