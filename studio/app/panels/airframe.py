@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser.transforms as vtf
+from scipy.spatial.transform import Rotation
 
 from studio.analysis.props import prop_diameter_m
 from studio.app import layout, meshes, notes
@@ -71,8 +72,9 @@ def legend_html() -> str:
     )
 
 
-def _wxyz(rotation: np.ndarray) -> np.ndarray:
-    return vtf.SO3.from_matrix(rotation).wxyz
+def _wxyz_all(rotations: np.ndarray) -> np.ndarray:
+    """(n, 4) unit quaternions (w, x, y, z) of (n, 3, 3) rotation matrices, in one call."""
+    return Rotation.from_matrix(rotations).as_quat(scalar_first=True)
 
 
 class AirframePanel:
@@ -85,6 +87,7 @@ class AirframePanel:
         self._spins: tuple[int, ...] = ()
         self._span = -1.0
         self._positions: np.ndarray | None = None
+        self._rotations: np.ndarray | None = None
         self._free = False
         self._labels: tuple[str, ...] = ()
         self._prop_scale = -1.0
@@ -277,6 +280,7 @@ class AirframePanel:
         self._n = geometry.rotor_count
         self._span = -1.0
         self._positions = None
+        self._rotations = None
         self._labels = tuple(rotor_label(geometry, i) for i in range(geometry.rotor_count))
         self._label_key = None
         self._label_at = None
@@ -295,10 +299,15 @@ class AirframePanel:
         self._prop_scale = prop_scale
         positions = geometry.positions_m
         moved = self._positions is None or not np.array_equal(positions, self._positions)
+        turned = self._rotations is None or not np.array_equal(geometry.rotations,
+                                                                 self._rotations)
+        wxyz = _wxyz_all(geometry.rotations) if turned else None
         for i, rotor in enumerate(self._rotors):
-            rotor["frame"].wxyz = _wxyz(geometry.rotations[i])
+            if wxyz is not None:
+                rotor["frame"].wxyz = wxyz[i]
             if moved:
                 rotor["frame"].position = positions[i]
+        self._rotations = np.array(geometry.rotations)
         if moved and not design.free:
             radius = design.airframe.cross_span_m / 2
             for i, arm in enumerate(self._arms):
