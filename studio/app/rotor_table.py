@@ -1,9 +1,10 @@
 """The rotor table of a free layout (``orientation_class = "free"``): every ``[[rotors]]`` row.
 
 Shown in the Airframe folder while the design is a free layout: a table of all rotors (the
-firmware motor number, position, thrust axis, spin, reversibility and the rotor's own b, d,
-ω_max), an editor for one row (choose the row, edit, *Apply row*), *Add rotor* and *Remove
-rotor*, and a CSV box: the rows as CSV, to copy into a spreadsheet and paste back. Every
+firmware motor number, position, thrust axis, spin, reversibility, the rotor's own b, d,
+ω_max and a reversible rotor's reverse b_r, d_r), an editor for one row (choose the row,
+edit, *Apply row*), *Add rotor* and *Remove rotor*, and a CSV box: the rows as CSV, to copy
+into a spreadsheet and paste back. Every
 change goes through :meth:`SessionAPI.propose`, so it is validated like a design file
 (a refusal names ``rotors[k].key`` or ``CSV row k, column``) and undone like any edit.
 
@@ -46,7 +47,8 @@ MAX_CSV_CHARS = 20_000
 
 TABLE_COLUMNS = (Column("#", "right"), Column("motor", "right"), Column("spin", nowrap=True),
                  Column("rev."), Column("position (m)", mono=True, nowrap=True),
-                 Column("axis", mono=True, nowrap=True), Column("own b, d, ω", nowrap=True))
+                 Column("axis", mono=True, nowrap=True),
+                 Column("own b, d, ω; b_r, d_r", nowrap=True))
 """Columns of the rotor table."""
 
 
@@ -217,6 +219,10 @@ def table_html(design: Design) -> str:
                                ("ω", g.max_speed_rad_s[i], r.max_speed_rad_s)):
             if float(v) != float(base):
                 own.append(f"{label} {float(v):.4g}")
+        spec = design.rotors[i] if design.rotors is not None else None
+        for label, key in (("b_r", "reverse_thrust_coeff"), ("d_r", "reverse_drag_coeff")):
+            if spec is not None and getattr(spec, key) is not None:
+                own.append(f"{label} {float(getattr(spec, key)):.4g}")
         spin = "CW ↻" if g.spin[i] > 0 else "CCW ↺"
         rows.append(tuple(html.escape(c) for c in (
             str(i + 1), str(int(g.motor_number[i])), spin, "yes" if g.reversible[i] else "no",
@@ -226,6 +232,38 @@ def table_html(design: Design) -> str:
 
 
 SPINS = {"CW ↻ (+1)": 1, "CCW ↺ (−1)": -1}
+
+REVERSE_LABEL = "Reverse b_r, d_r"
+"""Label of the row editor's reverse-coefficient field."""
+
+
+def reverse_text(spec: RotorSpec | None) -> str:
+    """The row editor's text for ``spec``'s reverse coefficients (empty: the forward ones)."""
+    if spec is None or (spec.reverse_thrust_coeff is None and spec.reverse_drag_coeff is None):
+        return ""
+    return ", ".join("" if v is None else f"{float(v):.6g}"
+                     for v in (spec.reverse_thrust_coeff, spec.reverse_drag_coeff))
+
+
+def parse_reverse(text: str, k: int) -> tuple[float | None, float | None] | Problem | None:
+    """The row editor's reverse coefficients of row ``k`` (0-based): ``None`` for an empty
+    field, ``(b_r, d_r)`` (an empty half: that coefficient stays the forward one), or the
+    :class:`Problem` naming the field, the text and what is allowed. Ranges are checked by
+    the design's validation (``rotors[k].reverse_thrust_coeff`` …)."""
+    if not text.strip():
+        return None
+    parts = [p.strip() for p in text.replace(";", ",").split(",")]
+    allowed = ("two numbers b_r, d_r (N·s²/rad², N·m·s²/rad²; one may be empty for the "
+               "forward value), or empty for the forward b, d")
+    if len(parts) != 2 or not any(parts):
+        return Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40], allowed)
+    try:
+        values = tuple(float(p) if p else None for p in parts)
+    except ValueError:
+        return Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40], allowed)
+    if any(v is not None and not math.isfinite(v) for v in values):
+        return Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40], allowed)
+    return values[0], values[1]
 
 
 class RotorTable:
@@ -259,6 +297,10 @@ class RotorTable:
             self.own = gui.add_text("Own b, d, ω_max", "",
                                     hint="Optional: three numbers (N·s²/rad², N·m·s²/rad², "
                                          "rad/s), empty for [rotor]'s")
+            self.reverse = gui.add_text(
+                REVERSE_LABEL, "", hint="Reversible rotors only, optional: thrust and drag "
+                "coefficients when it turns backwards (N·s²/rad², N·m·s²/rad²), empty for its "
+                "forward b, d")
             self.apply = gui.add_button("Apply row", icon="check")
             self.apply.on_click(self._leaving(lambda _e: self._apply_row()))
             self.add = gui.add_button("Add rotor", icon="plus")
@@ -301,16 +343,26 @@ class RotorTable:
                 f"rotors[{k + 1}] own b, d, ω_max", self.own.value[:40],
                 "three numbers (b, d, ω_max), or empty for [rotor]'s")]))
             return
+        reverse = parse_reverse(str(self.reverse.value), k)
+        if isinstance(reverse, Problem):
+            self.session.show_refusal(DesignError([reverse]))
+            return
+        reversible = bool(self.reversible.value)
         new = dataclasses.replace(
             rows[k], position_m=tuple(float(v) for v in self.position.value),
             axis=tuple(float(v) for v in self.axis.value), spin=SPINS[self.spin.value],
-            reversible=bool(self.reversible.value), motor_number=int(self.motor.value),
+            reversible=reversible, motor_number=int(self.motor.value),
             thrust_coeff=own[0] if own else None, drag_coeff=own[1] if own else None,
-            max_speed_rad_s=own[2] if own else None)
-        if not new.reversible:  # a one-way rotor has no reverse coefficients
-            new = dataclasses.replace(new, reverse_thrust_coeff=None, reverse_drag_coeff=None)
+            max_speed_rad_s=own[2] if own else None,
+            # a one-way rotor has no reverse coefficients: unticking Reversible drops them
+            reverse_thrust_coeff=reverse[0] if reverse and reversible else None,
+            reverse_drag_coeff=reverse[1] if reverse and reversible else None)
+        info = f"Rotor {k + 1} changed."
+        if reverse and not reversible:
+            info = (f"Rotor {k + 1} changed; it is one-way, so its reverse coefficients "
+                    "were left out.")
         rows[k] = new
-        self._propose(lambda d: with_rotors(d, tuple(rows)), f"Rotor {k + 1} changed.")
+        self._propose(lambda d: with_rotors(d, tuple(rows)), info)
 
     def _apply_csv(self) -> None:
         try:
@@ -337,6 +389,7 @@ class RotorTable:
                 spec.thrust_coeff, spec.drag_coeff, spec.max_speed_rad_s))
             self.own.value = (f"{float(g.thrust_coeff[k]):.6g}, {float(g.drag_coeff[k]):.6g}, "
                               f"{float(g.max_speed_rad_s[k]):.6g}" if own else "")
+            self.reverse.value = reverse_text(spec)
 
     def sync(self, design: Design) -> None:
         """Show ``design``'s rotors (and hide everything for a design of the seed's classes)."""

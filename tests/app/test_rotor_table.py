@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from studio.app.rotor_table import (
+    REVERSE_LABEL,
     added,
+    parse_reverse,
     removed,
     rotors_csv,
     rotors_from_csv,
@@ -19,7 +21,7 @@ from studio.app.rotor_table import (
     with_rotors,
 )
 from studio.app.session import Session
-from studio.design import DesignError, load_preset
+from studio.design import DesignError, Problem, load_preset
 from studio.geometry import as_free, rotor_geometry
 
 
@@ -135,3 +137,62 @@ def test_a_session_edits_a_free_layout_through_its_rotor_table(tab: tuple[Any, S
     controls._set_orientation("S1")
     assert not session.design.free and session.design.airframe.rotor_count == 4
     assert not table.folder.visible and controls.tilt.visible
+
+
+@pytest.mark.parametrize(("text", "want"), [
+    ("", None), ("  ", None), ("5e-6, 9e-8", (5e-6, 9e-8)), ("5e-6;9e-8", (5e-6, 9e-8)),
+    ("5e-6,", (5e-6, None)), (", 9e-8", (None, 9e-8)),
+])
+def test_the_reverse_field_reads_two_numbers_or_nothing(text: str, want: Any) -> None:
+    assert parse_reverse(text, 1) == want
+
+
+@pytest.mark.parametrize("text", ["x, 1", "1, 2, 3", "5e-6", ",", "nan, 1", "1, inf"])
+def test_a_bad_reverse_field_names_the_row_the_text_and_what_is_allowed(text: str) -> None:
+    problem = parse_reverse(text, 1)
+    assert isinstance(problem, Problem)
+    assert problem.key == f"rotors[2] {REVERSE_LABEL}" and problem.value == text
+    assert "two numbers b_r, d_r" in problem.allowed
+
+
+def test_the_row_editor_edits_a_reversible_rotors_reverse_coefficients(
+        tab: tuple[Any, Session]) -> None:
+    _client, session = tab
+    controls, table = session.controls, session.controls.rotor_table
+    controls._set_orientation("free")
+    with session.syncing_widgets():
+        table.csv.value = ("x_m,y_m,z_m,axis_x,axis_y,axis_z,spin,reversible\n"
+                           "0.3,0,0,0,0,1,1,false\n-0.15,0.26,0,0,0.1,1,-1,true\n"
+                           "-0.15,-0.26,0,0,-0.1,1,1,false\n")
+    table._apply_csv()
+    with session.syncing_widgets():
+        table.row.value = "2"
+    table._show_row()
+    assert table.reverse.value == ""  # none yet: the forward b, d
+    with session.syncing_widgets():
+        table.reverse.value = "5e-06, 9e-08"
+    table._apply_row()
+    spec = session.design.rotors[1]
+    assert (spec.reverse_thrust_coeff, spec.reverse_drag_coeff) == (5e-06, 9e-08)
+    assert "b_r 5e-06" in unescape(table_html(session.design))
+    table._show_row()
+    assert table.reverse.value == "5e-06, 9e-08"
+    # out of range: refused by the design's validation, naming the key; nothing changes
+    before = session.design
+    with session.syncing_widgets():
+        table.reverse.value = "-1e-6, 9e-08"
+    table._apply_row()
+    assert "reverse_thrust_coeff" in _refusal(session) and session.design == before
+    # not numbers: refused naming the field
+    with session.syncing_widgets():
+        table.reverse.value = "fast, slow"
+    table._apply_row()
+    assert f"rotors[2] {REVERSE_LABEL}" in _refusal(session) and session.design == before
+    # unticking Reversible drops them, and says so
+    with session.syncing_widgets():
+        table.reverse.value = "5e-06, 9e-08"
+        table.reversible.value = False
+    table._apply_row()
+    spec = session.design.rotors[1]
+    assert not spec.reversible and spec.reverse_thrust_coeff is None
+    assert "reverse coefficients were left out" in (session.message("refusal") or "")
