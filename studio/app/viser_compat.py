@@ -115,6 +115,21 @@ UPSTREAM_NOTES = """\
    every 512 kB part until the file is complete, whatever its size:
      server.gui.add_upload_button("Upload")   # a 2 GB file is held in memory whole
    Fix: add_upload_button(max_bytes=...) refused at FileTransferStartUpload.
+7. The server is not told which tab is shown. Tab selection (and a tab dragged out of its
+   dock area) is client-only state with no message back, so a panel whose tab nobody looks at
+   must still be derived and redrawn on every change — with the studio's 13 panels that is
+   most of a redraw's ~25 ms on the server (issue 21's latency budget):
+     panel = server.gui.add_panel(); a = panel.add_tab("A"); b = panel.add_tab("B")
+     # click B in the page: nothing reaches the server (no a.on_select / panel.active_tab)
+   Fix: an on-change callback (and a visible flag) on the tab group or each tab.
+8. A form's submit or dirty echo re-renders the 3D scene. messageQueue.ts drains GUI-only
+   batches without waking the render loop, but its GUI-only set lacks GuiFormSubmitMessage
+   and GuiFormDirtyMessage (both only toggle a form's dirty flag), so Enter in a form — and
+   the first keystroke into it — renders a WebGL frame and 250 ms of settle frames
+   (27 ms a frame in software WebGL at 1600 × 1000):
+     with server.gui.add_form(None) as form: server.gui.add_text("x", "0")
+     # type into x, press Enter: the canvas renders although no scene node changed
+   Fix: add both types to typeSetGuiOnlyMessage.
 """
 """Limitations of viser the studio works around, with reproducers for upstream reports."""
 

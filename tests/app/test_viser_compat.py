@@ -220,6 +220,20 @@ def test_only_the_adapter_reaches_into_viser() -> None:
 def test_the_upstream_notes_have_reproducers() -> None:
     notes = viser_compat.UPSTREAM_NOTES
     for needle in ("htmlFor", "get_by_label", "query", "process_request", "tab", "clipboard",
-                   "size"):
+                   "size", "on_select", "GuiFormSubmitMessage"):
         assert needle in notes, needle
     assert notes.count("viser.ViserServer()") >= 2
+
+
+def test_note_8_still_describes_the_installed_client() -> None:
+    """The form echoes are still missing from the client's GUI-only set (when a viser release
+    adds them, this fails: drop note 8)."""
+    import viser
+
+    queue = Path(viser.__file__).parent / "client" / "src" / "messageQueue.ts"
+    if not queue.is_file():
+        pytest.skip("this viser install ships no client sources")
+    text = queue.read_text(encoding="utf-8")
+    gui_only = text[text.index("typeSetGuiOnlyMessage"):text.index("]);")]
+    assert '"GuiUpdateMessage"' in gui_only, "messageQueue.ts changed shape: re-read note 8"
+    assert '"GuiFormSubmitMessage"' not in gui_only and '"GuiFormDirtyMessage"' not in gui_only
