@@ -5,14 +5,15 @@ time of the file that holds it, and nothing else. A kernel that calls a function
 module — the SITL frame (:mod:`studio.sitl.kernel`) and the simulation loop
 (:mod:`studio.simulate`) call the plant's kernels in :mod:`studio.dynamics.kernel` — keeps its
 compiled code when only that other module changes, so an edited or upgraded studio could go on
-flying the old plant. :func:`configure` therefore points numba at a directory named by a hash
+flying the old plant. The studio's kernels therefore compile into a directory named by a hash
 of every kernel module's source (:data:`KERNEL_MODULES`), of numba's version and of Python's:
 any change to any of them starts a fresh directory, and an unchanged checkout reuses what it
 compiled before.
 
-Each kernel module calls :func:`configure` before its first ``@njit``. Setting
-``NUMBA_CACHE_DIR`` (numba's documented setting) chooses the place yourself; it is then used
-as it is, without the hash.
+Kernel modules decorate with this module's :func:`njit` instead of ``numba.njit``: it sets the
+directory for the decoration only, so numba code outside the studio keeps its own cache.
+Setting ``NUMBA_CACHE_DIR`` (numba's documented setting) chooses the place yourself; it is
+then used as it is, without the hash.
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ import hashlib
 import os
 import sys
 import tempfile
-from collections.abc import Mapping
+import threading
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numba
 from numba.core import config
@@ -75,24 +78,49 @@ def cache_dir() -> Path:
     return cache_root() / "numba" / installed_digest()
 
 
-_configured: str | None = None
+_directory: str | None = None
+_lock = threading.Lock()
 
 
-def configure() -> str:
-    """Point numba's cache at :func:`cache_dir` (unless ``NUMBA_CACHE_DIR`` is set; then at
-    that) and return the directory. Idempotent; falls back to a directory under the system's
-    temporary directory, keyed the same way, when the user's cache cannot be written."""
-    global _configured
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return str(config.CACHE_DIR)
-    if _configured is not None and _configured == config.CACHE_DIR:
-        return _configured
-    wanted = cache_dir()
-    try:
-        wanted.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        wanted = Path(tempfile.gettempdir()) / CACHE_ROOT_NAME / "numba" / installed_digest()
-        wanted.mkdir(parents=True, exist_ok=True)
-    config.CACHE_DIR = str(wanted)
-    _configured = str(wanted)
-    return _configured
+def kernel_cache_dir() -> str:
+    """The directory the studio's kernels compile into, created on first use:
+    ``NUMBA_CACHE_DIR`` when set, else :func:`cache_dir` — or, when the user's cache cannot be
+    written, the same name under the system's temporary directory."""
+    global _directory
+    with _lock:
+        if _directory is None:
+            mine = os.environ.get("NUMBA_CACHE_DIR")
+            if mine:
+                _directory = mine
+            else:
+                wanted = cache_dir()
+                try:
+                    wanted.mkdir(parents=True, exist_ok=True)
+                except OSError:
+                    wanted = (Path(tempfile.gettempdir()) / CACHE_ROOT_NAME / "numba"
+                              / installed_digest())
+                    wanted.mkdir(parents=True, exist_ok=True)
+                _directory = str(wanted)
+        return _directory
+
+
+def njit(*args: Any, **options: Any) -> Any:
+    """``numba.njit`` whose cache (``cache=True``) lives in :func:`kernel_cache_dir`.
+
+    numba picks a compiled function's cache directory when it is decorated (from
+    ``numba.core.config.CACHE_DIR``), so the directory is set for the decoration only and
+    put back at once: numba code outside the studio keeps its own cache."""
+    if len(args) == 1 and callable(args[0]) and not options:  # bare @njit
+        return _decorated(numba.njit, args[0])
+    return lambda fn: _decorated(numba.njit(*args, **options), fn)
+
+
+def _decorated(decorator: Callable[[Any], Any], fn: Any) -> Any:
+    directory = kernel_cache_dir()
+    with _lock:
+        before = config.CACHE_DIR
+        config.CACHE_DIR = directory
+        try:
+            return decorator(fn)
+        finally:
+            config.CACHE_DIR = before

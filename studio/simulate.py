@@ -30,10 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
-from studio import numba_cache
 from studio.allocation import allocation
 from studio.arrays import readonly
 from studio.control import kernel as ck
@@ -42,9 +40,8 @@ from studio.conventions import euler_zyx_to_quat_wxyz
 from studio.design import Design
 from studio.dynamics import kernel as dk
 from studio.dynamics.plant import PlantParams, hover_speeds, initial_state
+from studio.numba_cache import njit
 from studio.trajectory.reference import ROW_SIZE, Reference, hold_reference
-
-numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
 
 Vec = NDArray[np.float64]
 

@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import pytest
-from numba.core import config
 
 from studio import numba_cache
 from studio.numba_cache import KERNEL_MODULES, kernel_digest
@@ -79,9 +78,31 @@ def test_an_unwritable_cache_falls_back_to_the_temporary_directory(
     blocker.write_text("a file where the cache root would be")
     monkeypatch.setenv("XDG_CACHE_HOME", str(blocker))
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setattr(numba_cache, "_configured", None)
-    monkeypatch.setattr(config, "CACHE_DIR", config.CACHE_DIR)  # restored afterwards
-    got = Path(numba_cache.configure())
+    monkeypatch.setattr(numba_cache, "_directory", None)  # (restored afterwards)
+    got = Path(numba_cache.kernel_cache_dir())
     assert got.name == numba_cache.installed_digest()
     assert blocker not in got.parents and got.is_dir()
-    assert str(got) == config.CACHE_DIR
+
+
+def test_kernel_modules_decorate_with_the_studios_njit() -> None:
+    for path in KERNEL_MODULES:
+        text = (PACKAGE / path).read_text(encoding="utf-8")
+        assert "from studio.numba_cache import njit" in text, path
+        assert "from numba import njit" not in text and "numba.njit(" not in text, path
+
+
+def test_numba_code_outside_the_studio_keeps_its_own_cache(tmp_path: Path) -> None:
+    """Importing every kernel leaves numba's setting as it was, so a user's own
+    ``@njit(cache=True)`` does not compile into the studio's directory."""
+    user = tmp_path / "users_kernel.py"
+    user.write_text(
+        "import numba\nfrom numba.core import config\nbefore = config.CACHE_DIR\n"
+        "import studio.simulate, studio.sitl.kernel, studio.sweep.kernel\n"
+        "assert config.CACHE_DIR == before, (before, config.CACHE_DIR)\n"
+        "@numba.njit(cache=True)\ndef f(x):\n    return x + 1\n"
+        "print(f._cache._cache_path)\n", encoding="utf-8")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    out = subprocess.run([sys.executable, str(user)], env=env, capture_output=True,
+                         text=True, check=True, cwd=tmp_path).stdout.strip()
+    assert out and Path(out).is_relative_to(tmp_path)  # numba's own place: beside the file
+    assert numba_cache.CACHE_ROOT_NAME not in out

@@ -21,12 +21,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from studio import numba_cache
 from studio.dynamics.kernel import gyro_torque, quat_to_matrix
-
-numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
+from studio.numba_cache import njit
 
 MODE_BACKSTEPPING = 0
 """Full 6-DOF pose tracking, Eq 5.6–5.8."""

@@ -25,11 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from studio import numba_cache
-
-numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
+from studio.numba_cache import njit
 
 N_BODY = 13
 """Length of the rigid-body part of the state: pos(3), vel(3), quat(4), rates(3)."""

@@ -21,12 +21,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from studio import numba_cache
 from studio.dynamics import kernel as dk
-
-numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
+from studio.numba_cache import njit
 
 N = dk.N_BODY
 

@@ -19,18 +19,15 @@ does not stall the other sessions.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from studio import numba_cache
-
-numba_cache.configure()  # (before the first @njit: see studio.numba_cache)
+from studio.numba_cache import njit
 
 Mat = NDArray[np.float64]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _null_vector(a: Mat, r: int, out: Mat, piv: NDArray[np.int64]
                  ) -> bool:  # pragma: no cover - compiled
     """Unit null vector of the (r − 1, r) matrix ``a`` (overwritten) into ``out``; False if
@@ -87,7 +84,7 @@ def _null_vector(a: Mat, r: int, out: Mat, piv: NDArray[np.int64]
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _supports(nu: Mat, g: Mat, h: Mat, r: int, n: int) -> tuple[float, float, float, float]:
     """``(offp, offm, sp, sm)`` of the plane pair ±ν: the support values Σ max(±ν·g_i, 0)
     of the generators ``g (r, n)`` and the slacks of ``h (r,)`` in both half-spaces."""
@@ -107,7 +104,7 @@ def _supports(nu: Mat, g: Mat, h: Mat, r: int, n: int) -> tuple[float, float, fl
     return offp, offm, offp - nh, offm + nh
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _tighten(t: Mat, k: int, v: float, spc: float, smc: float, tol: float) -> None:
     """Lower the margins ``t[k]`` (+e_k) and ``t[6 + k]`` (−e_k) by the plane pair whose
     normal has component ``v`` along e_k and clipped slacks ``spc``, ``smc``."""
@@ -119,7 +116,7 @@ def _tighten(t: Mat, k: int, v: float, spc: float, smc: float, tol: float) -> No
         t[k] = min(t[k], smc / -v)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def hover_set_kernel(generators: Mat, basis: Mat, hover: Mat, combos: NDArray[np.int64],
                      tol: float, margins: Mat, disk: Mat, ball: Mat,
                      inside: NDArray[np.bool_]) -> None:  # pragma: no cover - compiled
@@ -177,7 +174,7 @@ def hover_set_kernel(generators: Mat, basis: Mat, hover: Mat, combos: NDArray[np
         ball[b] = bmin
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def hover_set_kernel_symmetric(generators: Mat, hover: Mat, reps: NDArray[np.int64],
                                cos_k: Mat, sin_k: Mat, tol: float, margins: Mat, disk: Mat,
                                ball: Mat, inside: NDArray[np.bool_]
@@ -243,7 +240,7 @@ def hover_set_kernel_symmetric(generators: Mat, hover: Mat, reps: NDArray[np.int
         ball[b] = bmin
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def volume3_kernel(generators: Mat) -> Mat:  # pragma: no cover - compiled
     """(B,) Σ_{i<j<k} |det(g_i, g_j, g_k)| for ``(B, 3, n)`` generators: the volume of the
     zonotope Σ[0, g_i] (:func:`studio.analysis.metrics.zonotope_volume3`, compiled)."""
