@@ -38,7 +38,9 @@ KERNEL_MODULES: tuple[str, ...] = (
     "sweep/kernel.py",
 )
 """Every module of the package (path under ``studio/``) that compiles with ``cache=True``
-(``tests/test_numba_cache.py`` checks that none is missing)."""
+(``tests/test_numba_cache.py`` checks that none is missing). A compiled function may call and
+read only what these modules define: numba freezes the globals it reads into the compiled
+code, so a constant from any other module would not move the directory when it changes."""
 
 CACHE_ROOT_NAME = "multirotor-studio"
 """Directory under the user's cache directory (``$XDG_CACHE_HOME``, else ``~/.cache``)."""
