@@ -35,6 +35,7 @@ from studio.app.entries import (
 )
 from studio.app.messages import describe_exception
 from studio.app.rotor_table import RotorTable
+from studio.app.submits import after_redraw
 from studio.app.uploads import UploadGuard
 from studio.design import (
     ORIENTATION_CLASSES,
@@ -224,7 +225,8 @@ class Controls:
                                        apply=lambda text: apply(handle, text)))
         handle.on_update(self.session.guarded(
             lambda event: self.entries.typed(entry, str(event.target.value))))
-        form.on_submit(self.session.guarded(lambda _event: self.entries.commit(entry)))
+        # a coroutine, so viser sends the form's echo after the redraw (studio.app.submits)
+        form.on_submit(after_redraw(self.session, lambda _event: self.entries.commit(entry)))
         self._bindings.append((handle, shown))
         return handle
 

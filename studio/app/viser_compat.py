@@ -129,7 +129,9 @@ UPSTREAM_NOTES = """\
    (27 ms a frame in software WebGL at 1600 × 1000):
      with server.gui.add_form(None) as form: server.gui.add_text("x", "0")
      # type into x, press Enter: the canvas renders although no scene node changed
-   Fix: add both types to typeSetGuiOnlyMessage.
+   Fix: add both types to typeSetGuiOnlyMessage. Meanwhile the studio's submit callbacks are
+   coroutines, which viser awaits before its echo (studio.app.submits): the redraw comes
+   first and no longer waits behind the echo's frame.
 """
 """Limitations of viser the studio works around, with reproducers for upstream reports."""
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+import time
 from pathlib import Path
 from typing import Any
 
@@ -189,4 +190,32 @@ def test_an_edited_preset_is_renamed_everywhere(first_page: StudioPage, studio: 
     assert info.value.suggested_filename == f"{bundle_name(design)}-mixer.zip"
     assert info.value.suggested_filename.startswith("prototype-edited-")
     shot(page, "inputs-edited-name")
+    assert first_page.errors == []
+
+
+def test_enter_clears_the_form_after_the_redraw(first_page: StudioPage, studio: Any) -> None:
+    """Issue 21: the form's submit echo (it clears the dirty mark, and wakes the page's 3D
+    render loop) is sent after the redraw the submit causes, not before it
+    (studio.app.submits) — so the redraw never waits behind a frame drawn for the echo."""
+    from studio.app.viser_compat import recording
+
+    page = first_page.page
+    session = session_of(studio)
+    before = first_page.status()["hash"]
+    with recording(session.client) as seen:
+        type_into(page, "β exact (°)", "33")
+        after = first_page.wait_for_hash_change(before)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and not any(
+                type(m).__name__ == "GuiFormSubmitMessage" for m in list(seen)):
+            time.sleep(0.05)
+    messages = list(seen)
+    kinds = [type(m).__name__ for m in messages]
+    assert "GuiFormSubmitMessage" in kinds, kinds
+    echo = kinds.index("GuiFormSubmitMessage")
+    status = [i for i, m in enumerate(messages) if type(m).__name__ == "GuiUpdateMessage"
+              and f"data-hash='{after}'" in str(getattr(m, "updates", {}).get("content", ""))]
+    assert status, "the redraw's status line was not among the messages"
+    assert status[-1] < echo, (status, echo, kinds)
+    assert session.design.airframe.tilt_deg == 33.0
     assert first_page.errors == []
