@@ -22,7 +22,15 @@ from hypothesis import strategies as st
 
 from studio.analysis.comparison import GROUPS, Compared, compare
 from studio.app.compare import comparison_html, format_difference, format_value
-from studio.app.tables import CELL_PADDING, Column, html_table, table_text
+from studio.app.tables import (
+    CELL_PADDING,
+    HEADING_PADDING,
+    TABLE_CLASS,
+    TABLE_CSS,
+    Column,
+    html_table,
+    table_text,
+)
 from studio.design import Design, load_preset, with_changes
 
 MINUS = "\u2212"
@@ -46,7 +54,7 @@ class Rows(HTMLParser):
         if tag == "tr":
             self.rows.append((dict(attrs), []))
         elif tag in ("td", "th"):
-            self.cells.append((tag, len(self.rows[-1][1]), dict(attrs).get("style") or ""))
+            self.cells.append((tag, len(self.rows[-1][1]), computed_style(tag, dict(attrs))))
             self._text = []
 
     def handle_endtag(self, tag: str) -> None:
@@ -71,6 +79,34 @@ def style_of(style: str) -> dict[str, str]:
         if ":" in part:
             k, v = part.split(":", 1)
             out[k.strip()] = v.strip()
+    return out
+
+
+def _css_rules() -> list[tuple[tuple[int, int], int, str, set[str], dict[str, str]]]:
+    """TABLE_CSS's rules for cells: (specificity, order, tag or "", classes, declarations)."""
+    rules = []
+    for order, (selectors, body) in enumerate(
+            re.findall(r"([^{}]+)\{([^{}]*)\}", TABLE_CSS)):
+        for selector in selectors.split(","):
+            scope, _, target = selector.strip().partition(" ")
+            if not target:  # a rule of the table itself
+                continue
+            assert scope == f".{TABLE_CLASS}", selector
+            tag, *classes = target.split(".")
+            rules.append(((len(classes) + 1, 1 if tag else 0), order, tag, set(classes),
+                          style_of(body)))
+    return sorted(rules, key=lambda r: (r[0], r[1]))
+
+
+def computed_style(tag: str, attrs: dict[str, str | None]) -> dict[str, str]:
+    """The style of a cell as the browser cascades it: TABLE_CSS's matching rules by
+    specificity and order, then the cell's inline style."""
+    classes = set((attrs.get("class") or "").split())
+    out: dict[str, str] = {}
+    for _spec, _order, rule_tag, rule_classes, decls in _css_rules():
+        if rule_tag in ("", tag) and rule_classes <= classes:
+            out.update(decls)
+    out.update(style_of(attrs.get("style") or ""))
     return out
 
 
@@ -239,17 +275,34 @@ def test_a_row_of_the_wrong_width_is_refused() -> None:
 
 def test_header_and_body_cells_of_a_column_line_up() -> None:
     parsed = parse(html_table(COLUMNS, [("a", "1", "2"), "heading", ("b", "3", "4")]))
-    header = {col: style_of(s) for tag, col, s in parsed.cells if tag == "th"}
+    header = {col: s for tag, col, s in parsed.cells if tag == "th"}
     assert len(header) == len(COLUMNS)
-    body = [(col, style_of(s)) for tag, col, s in parsed.cells if tag == "td"
-            and "colspan" not in s]
+    body = [(col, s) for tag, col, s in parsed.cells if tag == "td"]
+    headings = [s for col, s in body if s.get("font-weight") == "600"]
     body = [(col, s) for col, s in body if s.get("font-weight") != "600"]
-    assert len(body) == 2 * len(COLUMNS)
+    assert len(body) == 2 * len(COLUMNS) and len(headings) == 1
     for col, s in body:
         assert s["padding"] == header[col]["padding"] == CELL_PADDING
         assert s["text-align"] == header[col]["text-align"] == COLUMNS[col].align
         assert s.get("width") == header[col].get("width")
-    assert style_of(parsed.cells[4][2]).get("font-family") == "monospace"  # body, mono
+        assert (s.get("font-family") == "monospace") == COLUMNS[col].mono
+        assert (s.get("white-space") == "nowrap") == COLUMNS[col].nowrap
+    for s in header.values():  # headers: grey, normal weight, one line
+        assert s["white-space"] == "nowrap" and s["color"] == "#666"
+    assert headings[0]["padding"] == HEADING_PADDING
+
+
+def test_every_table_carries_its_style_and_no_cell_an_inline_style() -> None:
+    text = html_table(COLUMNS, [("a", "1", "2"), "heading"], full_width=True)
+    assert text.startswith(f"<style>{TABLE_CSS}</style><table class='{TABLE_CLASS} full'>")
+    assert "table.studio-table.full{width:100%}" in TABLE_CSS
+    cells = re.findall(r"<t[dh][^>]*>", text)
+    assert all("style=" not in c or c.endswith("style='width:20%'>") for c in cells), cells
+
+
+def test_a_column_aligns_only_left_or_right() -> None:
+    with pytest.raises(ValueError, match="align='centre'"):
+        Column("x", "centre")
 
 
 def test_row_attrs_go_on_the_rows() -> None:
@@ -283,4 +336,5 @@ def test_table_text_reads_back_what_html_table_wrote(rows: list[str | tuple[str,
 def test_table_text_ignores_cells_outside_rows() -> None:
     assert table_text("<td>x</td><table><tr><td> a  b </td><th>c</th></tr></table>") == [
         ["a b", "c"]]
-    assert re.fullmatch(r"<table.*</table>", html_table(COLUMNS, []))
+    assert re.fullmatch(r"<style>[^<]*</style><table[^>]*></table>", html_table(COLUMNS, [],
+                                                                     header=False))

@@ -27,6 +27,20 @@ def test_propulsion_tab_shows_time_budget_and_follows_tilt(browser: Any, studio:
         assert first == pytest.approx(22.6, abs=0.1)  # the prototype with its arm
         assert page.locator("#studio-mass-bar div").count() == 6  # no payload
         assert "Hover time over β" in page.locator(".u-title").first.inner_text()
+        # the summary table's right-aligned values stay clear of the panel's scroll bar,
+        # which Mantine lays over the right edge of the panel (a short window makes it scroll)
+        page.set_viewport_size({"width": 1500, "height": 600})
+        page.hover("#studio-propulsion-table")
+        page.wait_for_selector(".mantine-ScrollArea-thumb")
+        text_right, thumb_left = page.evaluate(
+            "() => { const d = document.getElementById('studio-propulsion-table');"
+            " const thumb = d.closest('.mantine-ScrollArea-root')"
+            "   .querySelector('.mantine-ScrollArea-thumb').getBoundingClientRect();"
+            " const ends = [...d.querySelectorAll('td')].map(c => { const r = new Range();"
+            "   r.selectNodeContents(c); return r.getBoundingClientRect().right; });"
+            " return [Math.max(...ends), thumb.left]; }")
+        assert 0 < text_right <= thumb_left, (text_right, thumb_left)
+        page.set_viewport_size({"width": 1500, "height": 950})
         shots = os.environ.get("STUDIO_TEST_SHOTS")
         if shots:
             Path(shots).mkdir(parents=True, exist_ok=True)

@@ -224,9 +224,11 @@ class PropulsionPanel:
                                           f"{res.from_parts['thrust_coeff']:.3g}"),
             ("air density", _fmt(res.air_density_kg_m3, ".4f", " kg/m³")),
         ]
-        self.table.content = html_table(TABLE_COLUMNS,
-                                        [(html.escape(k), html.escape(v)) for k, v in rows],
-                                        header=False, full_width=True)
+        # as the readouts: clear of the panel scroll bar, which lies over its right edge
+        table = html_table(TABLE_COLUMNS, [(html.escape(k), html.escape(v)) for k, v in rows],
+                           header=False, full_width=True)
+        self.table.content = (f"<div id='studio-propulsion-table' style='padding:0 0.5em;"
+                              f"font-size:0.8em'>{table}</div>")
         curve = view["curve"]
         if curve is not None:
             beta = design.airframe.tilt_deg
