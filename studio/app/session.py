@@ -31,6 +31,7 @@ import viser
 
 from studio.app import analysis as app_analysis
 from studio.app.controls import Controls
+from studio.app.debounce import Debouncer
 from studio.app.links import PageAddress, TabStart
 from studio.app.messages import (
     EXCEPTION_TEXT_CHARS,
@@ -122,7 +123,8 @@ class Session:
         self._tabs: dict[str, viser.GuiTabHandle] = {}
         self._syncs: list[Callable[[Design, object], None]] = []
         self._pin_syncs: list[Callable[[Design | None], None]] = []
-        self._timers: dict[str, threading.Timer] = {}
+        self._debouncer = Debouncer()
+        """Calls waiting until a drag has settled (:meth:`debounce`), on one thread."""
         self.panels: list[Panel] = []
         """Panel instances of this session, in update order."""
         self.timings: deque[dict[str, float]] = deque(maxlen=500)
@@ -291,18 +293,11 @@ class Session:
         """Run ``fn()`` once no call with the same ``key`` came for ``delay_s`` seconds.
 
         For expensive work that should wait until a slider drag settles (sampling a
-        workspace, re-planning a trajectory); ``fn`` runs on a timer thread, guarded.
+        workspace, re-planning a trajectory); ``fn`` runs on the session's one debounce thread
+        (:class:`studio.app.debounce.Debouncer`), guarded.
         """
-        with self._lock:
-            old = self._timers.pop(key, None)
-            if old is not None:
-                old.cancel()
-            if self._closed:
-                return
-            timer = threading.Timer(delay_s, self.guarded(fn))
-            timer.daemon = True
-            self._timers[key] = timer
-            timer.start()
+        if not self._closed:
+            self._debouncer.call(key, self.guarded(fn), delay_s=delay_s)
 
     def add_sync(self, sync: Callable[[Design, object], None]) -> None:
         """Register ``sync(design, skip)``: write ``design`` into a panel's own design widgets
@@ -313,7 +308,8 @@ class Session:
 
     def sync_widgets(self, design: Design, *, skip: object = None) -> None:
         """Show ``design`` in the controls and every registered panel widget."""
-        with self.syncing_widgets():
+        # one batch: a message outside client.atomic() wakes viser's event loop on its own
+        with self.syncing_widgets(), self.client.atomic():
             self.controls.sync(design, skip=skip)
             for sync in self._syncs:
                 try:
@@ -404,10 +400,7 @@ class Session:
         holds: panels, widget syncs, the analysis bundle, upload bytes and the handlers it
         registered on the connection, so nothing of the tab outlives it."""
         self._closed = self._box.closed = True
-        with self._lock:
-            for timer in self._timers.values():
-                timer.cancel()
-            self._timers.clear()
+        self._debouncer.close()
         self.state.close()
         for panel in self.panels:
             closer = getattr(panel, "close", None)

@@ -140,10 +140,11 @@ def test_session_debounce_runs_once_after_the_drag_settles() -> None:
 
     calls: list[int] = []
 
+    from studio.app.debounce import Debouncer
+
     class Stub:  # just what Session.debounce needs
         def __init__(self) -> None:
-            self._lock = threading.RLock()
-            self._timers: dict[str, threading.Timer] = {}
+            self._debouncer = Debouncer()
             self._closed = False
 
         def guarded(self, fn: object) -> object:
@@ -155,6 +156,7 @@ def test_session_debounce_runs_once_after_the_drag_settles() -> None:
     deadline = threading.Event()
     deadline.wait(0.4)
     assert calls == [4]
+    stub._debouncer.close()
 
 
 def test_accept_check_refuses_before_anything_changes(proto: Design) -> None:

@@ -2,8 +2,8 @@
 
 The stand-in's ``debounce`` either keeps the newest pending call per key until the
 test runs it (:meth:`_Session.settle` — deterministic, no clocks) or, with
-``real_timers``, is :meth:`studio.app.session.Session.debounce` itself (timer
-threads; the test waits on the panel's draw condition with a timeout).
+``real_timers``, is :meth:`studio.app.session.Session.debounce` itself (its debounce
+thread; the test waits on the panel's draw condition with a timeout).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import studio.app.panels.manipulator as panel_module
+from studio.app.debounce import Debouncer
 from studio.app.panels import PANELS, load_panels
 from studio.app.panels.manipulator import (
     DEBOUNCE_KEY,
@@ -119,8 +120,7 @@ class _Session:
         self.pending: dict[str, Callable[[], None]] = {}
         self.real_timers = real_timers
         # What Session.debounce needs when it runs for real.
-        self._lock = threading.RLock()
-        self._timers: dict[str, threading.Timer] = {}
+        self._debouncer = Debouncer()
         self._closed = False
 
     @contextlib.contextmanager
@@ -157,10 +157,8 @@ class _Session:
         return len(calls)
 
     def close(self) -> None:
-        with self._lock:
-            self._closed = True
-            for timer in self._timers.values():
-                timer.cancel()
+        self._closed = True
+        self._debouncer.close()
 
 
 def _open(design: Design = PROTO, **kw: Any) -> tuple[_Session, ManipulatorPanel]:
@@ -261,7 +259,7 @@ def test_default_view_samples_nothing_and_hides_the_cloud(
 
 
 def test_toggling_on_draws_the_cloud_and_off_hides_it(sampled: list[Design]) -> None:
-    session, panel = _open(real_timers=True)  # the real Session.debounce, on timer threads
+    session, panel = _open(real_timers=True)  # the real Session.debounce, on its thread
     try:
         panel._show_cloud.fire(True)
         assert session.debounced == [(DEBOUNCE_KEY, 0.0)]  # a toggle does not wait
