@@ -308,8 +308,7 @@ class Session:
 
     def sync_widgets(self, design: Design, *, skip: object = None) -> None:
         """Show ``design`` in the controls and every registered panel widget."""
-        # one batch: a message outside client.atomic() wakes viser's event loop on its own
-        with self.syncing_widgets(), self.client.atomic():
+        with self.syncing_widgets():
             self.controls.sync(design, skip=skip)
             for sync in self._syncs:
                 try:
