@@ -39,7 +39,11 @@ Each measurement follows 8 uncounted warm-up changes.
 
 Issue 21's summary, each beside the floor: end to end after a change (n = 6, median of the
 β and L changes; target floor + 25 ms) and with the start design pinned (β changes; target
-floor + 40 ms). ``--rotors 6`` measures the prototype only (the issue's targets are for it).
+floor + 40 ms). ``--rotors 6`` measures the prototype only (the issue's targets are for it);
+``--rounds N`` repeats (floor, prototype, floor) N times in the run and judges the median of
+the rounds (one round's figure moves by several ms from run to run: in software WebGL the
+redraw's frame takes about one display frame more than the floor's, so each change lands on
+one side of a vsync or the other).
 
 ``--panels core`` leaves out panels registered by other packages (anything not
 in ``studio.app.panels`` itself written by the app) to show the app's own share.
@@ -288,6 +292,14 @@ def floor_run(browser: Any, repeats: int) -> float:
     return _median(e2e)
 
 
+def _issue21_round(floor_before: float, res: dict[str, Any],
+                   floor_after: float) -> tuple[float, float, float]:
+    """(floor, end to end − floor, pinned − floor) of one round (ms), n = 6."""
+    floor = _median([floor_before, floor_after])
+    e2e = _median([res["beta"]["e2e_ms"], res["L"]["e2e_ms"]])
+    return floor, e2e - floor, res["beta_pinned"]["e2e_ms"] - floor
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=30, help="changes per measurement")
@@ -295,6 +307,10 @@ def main() -> int:
                         help="all registered panels (default) or only the app's own")
     parser.add_argument("--rotors", choices=("6", "6,12"), default="6,12",
                         help="designs measured: the prototype (6) or also dodeca-x (12)")
+    parser.add_argument("--rounds", type=int, default=1, metavar="N",
+                        help="issue 21's figures from N rounds (floor, prototype, floor) in "
+                             "one run: each round and their median (one round's median of "
+                             "changes moves by several ms from run to run)")
     args = parser.parse_args()
     if not Path(CHROMIUM).exists():
         print(f"bench_app: {CHROMIUM} not found", file=sys.stderr)
@@ -316,6 +332,11 @@ def main() -> int:
         r6 = studio_run(browser, hexa, args.repeats, panels)
         r12 = studio_run(browser, dodeca, args.repeats, panels) if "12" in args.rotors else None
         floor_after = floor_run(browser, args.repeats)
+        rounds = [_issue21_round(floor_before, r6, floor_after)]
+        for _ in range(args.rounds - 1):
+            before = floor_run(browser, args.repeats)
+            again = studio_run(browser, hexa, args.repeats, panels)
+            rounds.append(_issue21_round(before, again, floor_run(browser, args.repeats)))
         browser.close()
     floor = _median([floor_before, floor_after])
     load_after = os.getloadavg()
@@ -358,6 +379,19 @@ def main() -> int:
         verdict = "met" if over <= 0 else f"MISSED by {over:.1f} ms"
         print(f"  floor {floor:6.1f} ms | {what:10s} {value:6.1f} ms = floor + "
               f"{value - floor:5.1f} ms (target floor + {target:.0f}: {verdict})")
+    if len(rounds) > 1:
+        print(f"issue 21 over {len(rounds)} rounds (floor | end to end − floor | pinned − floor, "
+              "ms):")
+        for k, (f, e, pin) in enumerate(rounds, 1):
+            print(f"  round {k}: {f:6.1f} | {e:+6.1f} | {pin:+6.1f}")
+        med_e = _median([r[1] for r in rounds])
+        med_p = _median([r[2] for r in rounds])
+        for what, value, target in (("end to end", med_e, E2E_TARGET_MS),
+                                    ("pinned", med_p, PINNED_TARGET_MS)):
+            verdict = "met" if value <= target else f"MISSED by {value - target:.1f} ms"
+            spread = [r[1 if what == "end to end" else 2] for r in rounds]
+            print(f"  median {what:10s}: floor + {value:5.1f} ms (rounds {min(spread):+.1f} … "
+                  f"{max(spread):+.1f}; target floor + {target:.0f}: {verdict})")
     print("what the page receives per redraw (n = 6; bytes in viser's wire format, before "
           "compression):")
     for key, what in (("beta", "β change"), ("L", "L change"), ("beta_pinned", "β, pinned")):
