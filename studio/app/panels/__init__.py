@@ -59,7 +59,8 @@ key=..., **changes)`` and ``session.propose(design_or_function, source=, key=)``
 what is pinned), ``session.add_sync(fn)`` (``fn(design, skip)`` writes the design into the panel's
 own design widgets after undo, reset, presets and uploads — do not do that in
 ``update``), ``session.debounce(key, fn, delay_s=0.3)`` (run ``fn`` once a drag has settled:
-the place for expensive work that need not follow every slider step),
+the place for expensive work that need not follow every slider step; every panel's calls run
+one after another on the tab's one debounce thread),
 ``session.show_message(slot, text, kind="error"|"info"|"warning")`` /
 ``session.clear_message(slot)``, ``session.syncing_widgets()`` (context in which
 widget assignments are not user edits), ``session.gui``, ``session.scene`` and
