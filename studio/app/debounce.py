@@ -16,15 +16,12 @@ import time
 import traceback
 from collections.abc import Callable
 
-Clock = Callable[[], float]
-
 
 class Debouncer:
     """Pending calls by key, each with the monotonic time it is due; one worker thread."""
 
-    def __init__(self, *, name: str = "studio-debounce", clock: Clock = time.monotonic) -> None:
+    def __init__(self, *, name: str = "studio-debounce") -> None:
         self._name = name
-        self._clock = clock
         self._cond = threading.Condition()
         self._pending: dict[str, tuple[float, Callable[[], None]]] = {}
         self._thread: threading.Thread | None = None
@@ -38,7 +35,7 @@ class Debouncer:
         with self._cond:
             if self._closed:
                 return
-            due = self._clock() + max(0.0, float(delay_s))
+            due = time.monotonic() + max(0.0, float(delay_s))
             self._pending[key] = (due, fn)
             if self._thread is None:
                 self._thread = threading.Thread(target=self._run, name=self._name, daemon=True)
@@ -66,7 +63,7 @@ class Debouncer:
         while True:
             with self._cond:
                 while not self._closed:
-                    now = self._clock()
+                    now = time.monotonic()
                     due = [k for k, (at, _) in self._pending.items() if at <= now]
                     if due:
                         break
