@@ -100,7 +100,7 @@ def kernel_cache_dir() -> str:
                     wanted.mkdir(parents=True, exist_ok=True)
                 except OSError:
                     wanted = (Path(tempfile.gettempdir()) / CACHE_ROOT_NAME / "numba"
-                              / installed_digest())
+                              / wanted.name)
                     wanted.mkdir(parents=True, exist_ok=True)
                 _directory = str(wanted)
         return _directory

@@ -253,16 +253,17 @@ def parse_reverse(text: str, k: int) -> tuple[float | None, float | None] | Prob
     if not text.strip():
         return None
     parts = [p.strip() for p in text.replace(";", ",").split(",")]
-    allowed = ("two numbers b_r, d_r (N·s²/rad², N·m·s²/rad²; one may be empty for the "
-               "forward value), or empty for the forward b, d")
+    refused = Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40],
+                      "two numbers b_r, d_r (N·s²/rad², N·m·s²/rad²; one may be empty for the "
+                      "forward value), or empty for the forward b, d")
     if len(parts) != 2 or not any(parts):
-        return Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40], allowed)
+        return refused
     try:
         values = tuple(float(p) if p else None for p in parts)
     except ValueError:
-        return Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40], allowed)
+        return refused
     if any(v is not None and not math.isfinite(v) for v in values):
-        return Problem(f"rotors[{k + 1}] {REVERSE_LABEL}", text[:40], allowed)
+        return refused
     return values[0], values[1]
 
 

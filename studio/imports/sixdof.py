@@ -56,7 +56,6 @@ from studio.imports.source import refuse
 
 Mat = NDArray[np.float64]
 
-
 SPAN_SEARCH_M = (0.05, 10.0)
 """Spans tried from the drag-torque solution (m); the design's own validation decides."""
 

@@ -307,7 +307,8 @@ class AirframePanel:
                 rotor["frame"].wxyz = wxyz[i]
             if moved:
                 rotor["frame"].position = positions[i]
-        self._rotations = np.array(geometry.rotations)
+        if turned:
+            self._rotations = np.array(geometry.rotations)
         if moved and not design.free:
             radius = design.airframe.cross_span_m / 2
             for i, arm in enumerate(self._arms):
