@@ -69,14 +69,27 @@ class FakeClient:
         with self._lock:
             return [m for m in self.messages if m.get("type") == name]
 
+    def labelled(self, label: str, *, type: str | None = None,
+                 timeout: float = 30.0) -> dict[str, Any]:
+        """The first received message (of ``type``, if given) whose props carry ``label``,
+        waiting up to ``timeout`` s for it: a session is shown once the server has queued
+        its GUI, which this client may not have read yet."""
+        deadline = time.monotonic() + timeout
+        while True:
+            with self._lock:
+                for m in self.messages:
+                    props = m.get("props")
+                    if (isinstance(props, dict) and props.get("label") == label
+                            and "uuid" in m and (type is None or m.get("type") == type)):
+                        return m
+            if time.monotonic() >= deadline:
+                raise KeyError(label)
+            time.sleep(0.02)
+
     def gui_uuid(self, label: str) -> str:
-        """The uuid of the GUI element labelled ``label``."""
-        with self._lock:
-            for m in self.messages:
-                props = m.get("props")
-                if isinstance(props, dict) and props.get("label") == label and "uuid" in m:
-                    return str(m["uuid"])
-        raise KeyError(label)
+        """The uuid of the GUI element labelled ``label`` (waits for it, see
+        :meth:`labelled`)."""
+        return str(self.labelled(label)["uuid"])
 
     def send(self, message: _messages.Message) -> None:
         """Send ``message`` as the browser would."""

@@ -225,8 +225,7 @@ def test_a_lessons_comparison_pins_the_step_and_shows_the_other(session: Session
 
 
 def _trigger(client: FakeClient, label: str) -> None:
-    (uuid,) = [m["uuid"] for m in client.of_type("RegisterCommandMessage")
-               if m["props"]["label"] == label]
+    uuid = client.labelled(label, type="RegisterCommandMessage")["uuid"]
     client.send(_messages.CommandTriggerMessage(uuid=uuid))
 
 

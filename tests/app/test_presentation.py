@@ -72,11 +72,9 @@ def _panel(sess: Session) -> PresentationPanel:
 
 
 def _command_uuid(client: FakeClient) -> str:
-    for m in client.of_type("RegisterCommandMessage"):
-        if m["props"]["label"] == COMMAND_LABEL:
-            assert m["props"]["hotkey"] == HOTKEY and m["props"]["modifier"] is None
-            return str(m["uuid"])
-    raise AssertionError("no presentation command registered")
+    m = client.labelled(COMMAND_LABEL, type="RegisterCommandMessage")
+    assert m["props"]["hotkey"] == HOTKEY and m["props"]["modifier"] is None
+    return str(m["uuid"])
 
 
 def _themes(client: FakeClient) -> list[dict[str, Any]]:
@@ -98,9 +96,7 @@ def test_the_command_toggles_this_tab_only(studio: StudioServer) -> None:
     try:
         sessions = _new_sessions(studio, known, 2)
         assert all(s.state.wait_shown(timeout=60) for s in sessions)
-        assert _wait(lambda: any(m["props"]["label"] == COMMAND_LABEL  # (other commands
-                                 for m in first.of_type("RegisterCommandMessage")))  # first)
-        uuid = _command_uuid(first)
+        uuid = _command_uuid(first)  # waits for it (other commands come first)
         themes_before = len(_themes(second))
 
         first.send(_messages.CommandTriggerMessage(uuid=uuid))
