@@ -153,6 +153,7 @@ class StudioServer:
         """The start-up warm-up (:func:`warm_up`); ``studio serve`` waits for it."""
         self.warming.start()
         viser_compat.read_long_request_lines()
+        viser_compat.install_fast_prop_casts()
         with contextlib.redirect_stdout(sys.stderr), viser_compat.wrapping_http(wrap) as hook:
             self.viser = viser.ViserServer(host=host, port=port, label="Multirotor Design Studio",
                                            verbose=False)

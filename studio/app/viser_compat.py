@@ -39,6 +39,10 @@ What is used, and why (one line each):
   sent per redraw (messages, bytes on the wire); viser has no public message hook.
 - ``GuiUploadButtonHandle._impl.value`` (:func:`clear_upload`): the button keeps the last
   file's bytes in its value, which has no public setter.
+- ``AssignablePropsBase._cast_value_recursive`` replaced by an equivalent
+  (:func:`install_fast_prop_casts`): viser builds four ``npt.NDArray[...]`` aliases on
+  every prop assignment to compare the hint with (~8 µs each time; ~0.45 ms of a redraw's
+  ~2.5 ms at the server, issue 21); the replacement compares with aliases built once.
 
 Notes for viser upstream — limitations the studio works around, each with a minimal
 reproducer (:data:`UPSTREAM_NOTES`, also printed by ``python -m studio.app.viser_compat``).
@@ -52,10 +56,12 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
 import viser
 import websockets.asyncio.server
 import websockets.http11
-from viser import _icons, _messages
+from viser import _assignable_props_api, _icons, _messages
 
 TESTED_VISER: tuple[tuple[int, int], ...] = ((1, 1),)
 """viser minor versions the adapter's tests pass on (``pyproject.toml``: ``viser>=1.1,<1.2``)."""
@@ -132,6 +138,14 @@ UPSTREAM_NOTES = """\
    Fix: add both types to typeSetGuiOnlyMessage. Meanwhile the studio's submit callbacks are
    coroutines, which viser awaits before its echo (studio.app.submits): the redraw comes
    first and no longer waits behind the echo's frame.
+9. Every prop assignment subscripts numpy's generic alias four times.
+   AssignablePropsBase._cast_value_recursive compares the prop's hint with
+   npt.NDArray[np.float16], [np.float32], [np.float64] and [np.uint8], building each alias
+   anew (~2 µs apiece), for every assignment and every element of a tuple-typed prop:
+     h = server.gui.add_html("")
+     timeit.timeit(lambda: setattr(h, "content", "x"), number=10_000)  # ~8 µs of it casts
+   Fix: module-level constants for the four aliases (or a dict from hint to dtype). The
+   studio installs such an equivalent (install_fast_prop_casts), checked against viser's.
 """
 """Limitations of viser the studio works around, with reproducers for upstream reports."""
 
@@ -235,6 +249,54 @@ def handshake(server: viser.ViserServer, client: viser.ClientHandle) -> Handshak
     return Handshake(path=str(request.path), headers=request.headers)
 
 
+# -- prop assignment -------------------------------------------------------------------------
+
+
+_ARRAY_DTYPES: dict[Any, Any] = {npt.NDArray[np.float16]: np.float16,
+                                 npt.NDArray[np.float32]: np.float32,
+                                 npt.NDArray[np.float64]: np.float64}
+"""The array hints viser casts a prop's value to, and their dtypes (built once)."""
+_UINT8_ARRAY: Any = npt.NDArray[np.uint8]
+"""The hint of colour arrays (cast with viser's ``colors_to_uint8``)."""
+
+
+VISER_CAST: Callable[..., Any] | None = getattr(
+    getattr(_assignable_props_api, "AssignablePropsBase", None), "_cast_value_recursive", None)
+"""viser's own cast of an assigned prop value, as imported (``None`` if viser lost it); kept
+for the equivalence test."""
+
+
+def fast_cast(self: Any, hint: Any, value: Any, prop_name: str) -> Any:
+    """viser's ``_cast_value_recursive(hint, value, prop_name)``, comparing ``hint`` with
+    aliases built once (same results: ``tests/app/test_viser_compat.py``)."""
+    try:
+        dtype = _ARRAY_DTYPES.get(hint)
+    except TypeError:  # an unhashable hint is none of the array hints
+        dtype = None
+    if dtype is not None:
+        return np.asarray(value).astype(dtype)
+    if "color" in prop_name and hint == _UINT8_ARRAY:
+        return _assignable_props_api.colors_to_uint8(value)
+    if isinstance(value, np.ndarray):
+        return value
+    args = getattr(hint, "__args__", None)
+    if (isinstance(value, tuple) and getattr(hint, "__origin__", None) is tuple
+            and args is not None and len(args) == 2 and args[1] is ...):
+        return tuple(fast_cast(self, args[0], item, prop_name) for item in value)
+    return value
+
+
+def install_fast_prop_casts() -> None:
+    """Make every viser handle cast assigned values with :func:`fast_cast` (process-wide,
+    idempotent; see upstream note 9)."""
+    base = _attr(_assignable_props_api, "AssignablePropsBase",
+                 "viser._assignable_props_api.AssignablePropsBase", "the base of every handle")
+    if VISER_CAST is None:
+        raise _changed("AssignablePropsBase._cast_value_recursive",
+                       "how a prop's assigned value is cast to its hint")
+    base._cast_value_recursive = fast_cast
+
+
 # -- uploads ---------------------------------------------------------------------------------
 
 
@@ -321,6 +383,8 @@ def check() -> list[str]:
         (_viser, "ViserServer"), (_gui_api, "GuiApi"),
         (websockets.asyncio.server, "serve"), (websockets.http11, "MAX_LINE_LENGTH"),
         (_icons, "svg_from_icon"), (_messages.Message, "as_serializable_dict"),
+        (_assignable_props_api, "colors_to_uint8"),
+        (_assignable_props_api.AssignablePropsBase, "_cast_value_recursive"),
     ]
     missing = [f"{getattr(o, '__name__', o)}.{n}" for o, n in wanted if not hasattr(o, n)]
     if (viser.__version__.count(".") < 1

@@ -14,8 +14,10 @@ import json
 import os
 import tomllib
 import typing
+from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import tomli_w
@@ -56,8 +58,10 @@ def assets_dir() -> Path:
     raise FileNotFoundError("studio assets folder not found (expected assets/presets)")
 
 
-def _section_types() -> dict[str, tuple[type, bool]]:
-    """Design fields that are TOML tables: name → (dataclass, required)."""
+@cache
+def _section_types() -> Mapping[str, tuple[type, bool]]:
+    """Design fields that are TOML tables: name → (dataclass, required), in field order
+    (read-only; the type hints are resolved once, not on every read and write)."""
     hints = typing.get_type_hints(Design)
     out: dict[str, tuple[type, bool]] = {}
     for f in dataclasses.fields(Design):
@@ -68,7 +72,7 @@ def _section_types() -> dict[str, tuple[type, bool]]:
             continue
         required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         out[f.name] = (cls, required)
-    return out
+    return MappingProxyType(out)
 
 
 def design_from_dict(data: dict[str, Any]) -> Design:

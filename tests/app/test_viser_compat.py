@@ -20,6 +20,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import viser
 
@@ -237,3 +238,81 @@ def test_note_8_still_describes_the_installed_client() -> None:
     gui_only = text[text.index("typeSetGuiOnlyMessage"):text.index("]);")]
     assert '"GuiUpdateMessage"' in gui_only, "messageQueue.ts changed shape: re-read note 8"
     assert '"GuiFormSubmitMessage"' not in gui_only and '"GuiFormDirtyMessage"' not in gui_only
+
+
+VISER_CAST_SHA256 = "d6c2f32c36664ee7"
+"""First 16 hex digits of the SHA-256 of viser's ``_cast_value_recursive`` source that
+:func:`studio.app.viser_compat.fast_cast` reproduces."""
+
+CAST_SAMPLES: tuple[Any, ...] = (
+    1.0, 3, True, "x", None, b"ab", [1, 2, 3], (1.0, 2.0, 3.0), (255, 0, 0), ("a", None),
+    ((1.0, 2.0), (3.0, 4.0)), np.arange(6, dtype=np.float64).reshape(2, 3),
+    np.arange(3, dtype=np.float32), np.array([[0.1, 0.5, 1.0]]), np.arange(4, dtype=np.uint8),
+    (np.zeros(2), np.ones(2, dtype=np.float32)), ({"label": "x"},),
+)
+"""Values assigned to every prop in the equivalence test (each hint gets all of them, as a
+careless caller might: the casts must agree on wrong types too)."""
+
+
+def _cast_outcome(cast: Any, hint: Any, value: Any, name: str) -> Any:
+    """What ``cast`` returns for one assignment, in a comparable form (or the error type)."""
+    def form(x: Any) -> Any:
+        if isinstance(x, np.ndarray):
+            return ("array", x.dtype.str, x.shape, x.tobytes())
+        if isinstance(x, tuple):
+            return ("tuple", *map(form, x))
+        return (type(x).__name__, repr(x))
+
+    probe = type("Probe", (), {"_cast_value_recursive": cast})()  # recursion goes through it
+    try:
+        return form(probe._cast_value_recursive(hint, value, name))
+    except Exception as exc:  # both must fail alike
+        return ("raises", type(exc).__name__)
+
+
+def test_the_fast_prop_cast_is_viser_s_own() -> None:
+    """:func:`~studio.app.viser_compat.fast_cast` gives what viser's cast gives, for every prop
+    of every viser handle and a spread of values (arrays of each dtype, tuples, scalars,
+    strings, None); and viser's cast is still the source it was written against."""
+    import dataclasses
+    import hashlib
+    import inspect
+    import typing
+
+    from viser import _messages
+
+    original = viser_compat.VISER_CAST
+    assert original is not None, f"viser {viser.__version__}: no _cast_value_recursive"
+    digest = hashlib.sha256(inspect.getsource(original).encode()).hexdigest()[:16]
+    assert digest == VISER_CAST_SHA256, (
+        f"viser {viser.__version__} changed AssignablePropsBase._cast_value_recursive: "
+        "re-check studio.app.viser_compat.fast_cast against it, then update the digest")
+    checked = 0
+    for cls_name, cls in sorted(vars(_messages).items()):
+        if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)
+                and cls_name.endswith("Props")):
+            continue
+        for name, hint in typing.get_type_hints(cls).items():
+            for value in CAST_SAMPLES:
+                want = _cast_outcome(original, hint, value, name)
+                got = _cast_outcome(viser_compat.fast_cast, hint, value, name)
+                assert got == want, (cls_name, name, hint, value)
+                checked += 1
+    assert checked > 1000
+
+
+def test_a_studio_server_casts_props_the_fast_way(tab: tuple[FakeClient, Any]) -> None:
+    from viser import _assignable_props_api
+
+    _client, session = tab
+    assert _assignable_props_api.AssignablePropsBase._cast_value_recursive is \
+        viser_compat.fast_cast
+    node = session.scene.add_mesh_simple("/cast_probe", np.zeros((3, 3)),
+                                         np.array([[0, 1, 2]]), color=(10, 20, 30))
+    try:
+        node.vertices = np.ones((3, 3), dtype=np.float64)
+        assert node.vertices.dtype == np.float32 and node.color == (10, 20, 30)
+        node.position = (1, 2, 3)
+        assert tuple(node.position) == (1.0, 2.0, 3.0)
+    finally:
+        node.remove()
