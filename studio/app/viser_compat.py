@@ -124,7 +124,7 @@ UPSTREAM_NOTES = """\
 7. The server is not told which tab is shown. Tab selection (and a tab dragged out of its
    dock area) is client-only state with no message back, so a panel whose tab nobody looks at
    must still be derived and redrawn on every change — with the studio's 13 panels that is
-   most of a redraw's server time (~8 ms of the ~9 ms a change takes there, issue 21):
+   most of a redraw's server time (~6 ms of the ~7 ms a change takes there, issue 21):
      panel = server.gui.add_panel(); a = panel.add_tab("A"); b = panel.add_tab("B")
      # click B in the page: nothing reaches the server (no a.on_select / panel.active_tab)
    Fix: an on-change callback (and a visible flag) on the tab group or each tab.
