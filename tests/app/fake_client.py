@@ -69,18 +69,19 @@ class FakeClient:
         with self._lock:
             return [m for m in self.messages if m.get("type") == name]
 
-    def labelled(self, label: str, *, type: str | None = None,
+    def labelled(self, label: str, *, message_type: str | None = None,
                  timeout: float = 30.0) -> dict[str, Any]:
-        """The first received message (of ``type``, if given) whose props carry ``label``,
-        waiting up to ``timeout`` s for it: a session is shown once the server has queued
-        its GUI, which this client may not have read yet."""
+        """The first received message (of ``message_type``, if given) whose props carry
+        ``label``, waiting up to ``timeout`` s for it: a session is shown once the server has
+        queued its GUI, which this client may not have read yet."""
         deadline = time.monotonic() + timeout
         while True:
             with self._lock:
                 for m in self.messages:
                     props = m.get("props")
                     if (isinstance(props, dict) and props.get("label") == label
-                            and "uuid" in m and (type is None or m.get("type") == type)):
+                            and "uuid" in m
+                            and message_type in (None, m.get("type"))):
                         return m
             if time.monotonic() >= deadline:
                 raise KeyError(label)

@@ -225,7 +225,7 @@ def test_a_lessons_comparison_pins_the_step_and_shows_the_other(session: Session
 
 
 def _trigger(client: FakeClient, label: str) -> None:
-    uuid = client.labelled(label, type="RegisterCommandMessage")["uuid"]
+    uuid = client.labelled(label, message_type="RegisterCommandMessage")["uuid"]
     client.send(_messages.CommandTriggerMessage(uuid=uuid))
 
 

@@ -72,7 +72,7 @@ def _panel(sess: Session) -> PresentationPanel:
 
 
 def _command_uuid(client: FakeClient) -> str:
-    m = client.labelled(COMMAND_LABEL, type="RegisterCommandMessage")
+    m = client.labelled(COMMAND_LABEL, message_type="RegisterCommandMessage")
     assert m["props"]["hotkey"] == HOTKEY and m["props"]["modifier"] is None
     return str(m["uuid"])
 
